@@ -14,21 +14,31 @@ For each file (median of N runs, warm: the numba parser compiled or loaded first
 
 - ``wearpost.read`` against pyvista-frd-reader (C++ core; ``pip install pyvista-frd-reader``)
   pulling every CONTACT array of the same file; the ratio is how many times faster wearpost is.
-- ``frd.parse`` alone (compact, as ``wearpost.read`` calls it): the reader without the bearing
-  surface's search and the history's assembly.
+- ``frd.parse`` alone (compact and lean, as ``wearpost.read`` calls it): the reader without
+  the bearing surface's search, its coordinates and the history's assembly.
 - ``cat``: the file's bytes read 1 MiB at a time into one buffer, as ``cat`` reads them (the
   ceiling of any reader), and the ratios.
 - peak RSS (VmHWM) of a child process that imports wearpost, reads an ASCII and a binary
   sample (every kernel's numba cache loaded), returns their freed heap (malloc_trim), resets
   its peak and then reads the file: the peak above its RSS before that read, against the bytes
-  of the contact arrays (pressure, slip, shear) the history holds; and the bytes of the mesh
-  tables the reader holds until the history is built (node ids, coordinates, connectivity),
-  against the same arrays: a floor of the peak.
+  of the contact arrays (pressure, slip, shear) the history holds; and the bytes of the frames
+  (the compact CONTACT rows) held while the history is built, with those of what the lean
+  parse holds until then (node ids, the elements near the contact), against the same arrays.
 
-Medians on the loaded 2-core VM (load average 2.7-3.1, 5 and 9 runs): the binary slab
-0.015-0.016 s (wearpost.read, 3.0-3.9x ``cat``), frd.parse 0.009-0.011 s (1.9-2.3x ``cat``),
-peak RSS 3.8 MB above the warm process (5.8x the 0.66 MB of contact arrays; its mesh tables
-alone 3.1x); the ASCII slab 0.063-0.072 s (15-18x faster than pyvista-frd-reader), 4.6 MB (7.0x).
+Medians of the whole-block reader on the loaded 2-core VM (load average 2.7-3.1, 5 and 9
+runs): the binary slab 0.015-0.016 s (wearpost.read, 3.0-3.9x ``cat``), frd.parse 0.009-0.011
+s (1.9-2.3x ``cat``); the ASCII slab 0.063-0.072 s (15-18x faster than pyvista-frd-reader).
+
+Peak RSS (3 runs each, load average 2.5-3.1 while two ccx solves ran): the binary and the
+ASCII slab 1.3 MB above the warm process (2.0x the 0.66 MB of contact arrays; 3.8 MB, 5.8x,
+and 4.6 MB, 7.0x, when the reader held the whole mesh, read blocks whole and the history's
+value check took np.abs of the whole slip array), sks_eight 0.7 MB (1.6x; was 3.0x). What is
+left is the history's assembly, not the file: the frames (0.26 MB, 0.4x) and the contact
+arrays (1.0x), plus heap fragmentation (the arrays come from the brk heap: the warm process
+has raised malloc's mmap threshold; pieces of 256 kB instead of 64-128 kB cost 0.2-0.9 MB
+more). Timings were noisy then (CPU medians: binary slab wearpost.read 0.020 s, frd.parse
+0.014-0.017 s, about 2-3 ms more than the whole-block reader, which read the element blocks
+once; ASCII slab 0.083 s).
 """
 
 from __future__ import annotations
@@ -48,6 +58,7 @@ sys.path.insert(0, str(ROOT / "sample_outputs"))
 
 import regenerate as rg  # noqa: E402
 from wearpost.readers import frd  # noqa: E402
+from wearpost.readers._contact import ContactFrame  # noqa: E402
 
 import wearpost  # noqa: E402
 
@@ -235,7 +246,7 @@ def measure(label: str, path: Path, runs: int) -> None:
     mb = path.stat().st_size / 1e6
     wearpost.read(path)  # compile or load the numba parser; the file into the page cache
     read = median_times(lambda: wearpost.read(path), runs)
-    parse = median_times(lambda: frd.parse(path, compact=True), runs)
+    parse = median_times(lambda: frd.parse(path, compact=True, lean=True), runs)
     plain = median_times(lambda: cat(path), runs)
     print(f"{label}: {path} ({mb:.0f} MB); wall / CPU seconds, medians of {runs}")
 
@@ -257,13 +268,21 @@ def measure(label: str, path: Path, runs: int) -> None:
     print(f"  peak RSS {peak / 1e6:.0f} MB, {(peak - base) / 1e6:.1f} MB above the warm "
           f"process before the read; contact arrays held {held / 1e6:.2f} MB "
           f"-> {(peak - base) / held:.1f}x (target: <= 2x)")  # fmt: skip
-    data = frd.parse(path, compact=True)
-    mesh = data.node_ids.nbytes + data.coordinates.nbytes
-    mesh += sum(conn.nbytes for conn in data.elements.values())
+    data = frd.parse(path, compact=True, lean=True)
+    arrays = {id(a): a.nbytes for f in data.frames for a in _frame_arrays(f)}  # shared once
+    frames = sum(arrays.values())
+    mesh = data.node_ids.nbytes + sum(conn.nbytes for conn in data.elements.values())
     print(
-        f"  of which the mesh tables (node ids, coordinates, connectivity) {mesh / 1e6:.2f} "
-        f"MB -> {mesh / held:.1f}x the contact arrays, held until the history is built"
+        f"  held while the history is built: the frames {frames / 1e6:.2f} MB -> "
+        f"{frames / held:.1f}x the contact arrays (and until then the node ids and the "
+        f"elements near the contact, {mesh / 1e6:.2f} MB -> {mesh / held:.1f}x)"
     )
+
+
+def _frame_arrays(frame: ContactFrame) -> list[np.ndarray]:
+    """The arrays a ContactFrame holds."""
+    arrays = [frame.node_ids, frame.pressure, frame.slip1, frame.slip2, frame.shear, frame.slip]
+    return [a for a in arrays if a is not None]
 
 
 def main() -> None:

@@ -206,13 +206,13 @@ def _frame_arrays(
     source: str | PathLike[str], surface_ids: np.ndarray, frames: Sequence[ContactFrame]
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """The frames' rows on the surface nodes ``surface_ids`` (sorted): (k, n) CPRESS
-    [force/length^2], (k, n, 2) (CSLIP1, CSLIP2) or, as the first frame gives it, (k, n, 3)
-    global slip [length], and (k, n) CSHEAR [force/length^2] if every frame has it. A node
+    [force/length^2], (k, n, 3) (CSLIP1, CSLIP2, 0) or, as the first frame gives it, global
+    slip [length], and (k, n) CSHEAR [force/length^2] if every frame has it. A node
     missing from a frame has p = 0 and keeps its previous slip (docs/method.md section 1)."""
     k, n = len(frames), len(surface_ids)
     pressure = np.zeros((k, n))
     glob = frames[0].slip is not None
-    s12 = np.zeros((k, n, 3 if glob else 2))
+    s12 = np.zeros((k, n, 3))
     shear = np.zeros((k, n)) if all(f.shear is not None for f in frames) else None
     seen = np.zeros(n, dtype=bool)
     for j, f in enumerate(frames):
@@ -257,13 +257,13 @@ def history_from_frames(
         )
     face_set = faces if isinstance(faces, FaceSet) else FaceSet(dict(faces))
     surface = _surface(source, node_ids, coordinates, face_set, frames)
-    pressure, s12, shear = _frame_arrays(source, surface.node_ids, frames)
-    if frames[0].slip is not None:  # global slip vectors
-        slip = s12
-    else:
+    pressure, slip, shear = _frame_arrays(source, surface.node_ids, frames)
+    moved = slip.any()
+    if frames[0].slip is None:  # (CSLIP1, CSLIP2) to global vectors, in place a frame at a time
         t1, t2 = tangent_basis(-surface.normals)
-        slip = s12[..., :1] * t1 + s12[..., 1:] * t2
-    if not s12.any():
+        for s in slip:
+            s[:] = s[:, :1] * t1 + s[:, 1:2] * t2
+    if not moved:
         warnings.warn(
             f"{source}: slip is zero in every frame, so every wear depth is zero "
             "(CalculiX computes CSLIP only when the interaction has *FRICTION)",

@@ -1,6 +1,7 @@
 """CalculiX .frd tables and row decoding: element type codes and node orders, the ASCII and
 binary rows of a block into arrays (the numba kernels of _frd_kernels.py first, numpy where
-they leave a row), header counts, and node-id lookups (readers/_frd_parser.py uses them)."""
+they leave a row), header counts, and node-id lookups (readers/_frd_parser.py and
+_frd_blocks.py use them)."""
 
 from __future__ import annotations
 
@@ -143,4 +144,6 @@ def _known(ids: np.ndarray, among: np.ndarray | None = None) -> Callable[[np.nda
         table[ids] = True
         return lambda used: lookup(table, np.ascontiguousarray(used, np.int64))
     known = np.sort(ids)
+    if not known.size:
+        return lambda used: np.zeros(np.shape(used), bool)
     return lambda used: known[np.searchsorted(known, used).clip(max=len(known) - 1)] == used

@@ -1,8 +1,10 @@
 """CalculiX .frd results (ASCII and binary): the contact history of a .frd, and what a file
-holds. The file is parsed by readers/_frd_parser.py (its layout and the way each block is
-read are described there): nodes, volume elements and the CONTACT blocks, one frame each;
-the bearing surface is a deck's *SURFACE or the boundary faces whose nodes all carry contact
-output."""
+holds. The file is parsed by readers/_frd_parser.py (the way it is read is described there,
+its layout in readers/_frd_blocks.py): nodes, volume elements and the CONTACT blocks, one
+frame each; the bearing surface is a deck's *SURFACE or the boundary faces whose nodes all
+carry contact output. The mesh is not kept whole: the parser keeps the node ids and the
+elements that touch a node of nonzero contact output, and the surface nodes' coordinates are
+read again."""
 
 from __future__ import annotations
 
@@ -15,19 +17,8 @@ from wearpost.errors import WearpostError
 from wearpost.model import ContactHistory, Units
 
 from . import DECK_SURFACE, Progress, Reader, register, surface_decks
-from ._contact import active_node_ids, contact_faces, history_from_frames
-from ._frd_parser import FrdData, parse
-from ._frd_rows import _known
-
-
-def _touching(data: FrdData) -> dict[str, np.ndarray]:
-    """The elements with a node of nonzero contact output, where the default surface is
-    searched (all of them if none has): a boundary face whose nodes all carry contact output,
-    and the element across it if it is not on the boundary, are among them, so the search
-    finds the same faces in the same order without building the faces of the whole mesh."""
-    active = _known(active_node_ids(data.frames), data.node_ids)
-    near = {name: conn[active(conn).any(axis=1)] for name, conn in data.elements.items()}
-    return near if any(len(conn) for conn in near.values()) else data.elements
+from ._contact import MAX_NODE_ID, contact_faces, history_from_frames
+from ._frd_parser import coordinates, parse
 
 
 def read(
@@ -42,12 +33,18 @@ def read(
     one region each; by default the mesh boundary faces with contact output on all their
     nodes. ``units`` defaults to mm-N.
     """
-    data = parse(path, progress, compact=True)
-    if not data.frames:
+    data = parse(path, progress, compact=True, lean=True)
+    frames = data.frames
+    if not frames:
         raise WearpostError("no CONTACT blocks: request them with *CONTACT FILE, CDIS, CSTR", path)
-    elements = data.elements if surface is not None else _touching(data)
-    faces = contact_faces(path, elements, data.frames, surface)
-    return history_from_frames(path, data.node_ids, data.coordinates, faces, data.frames, units)
+    faces = contact_faces(path, data.elements, frames, surface)
+    surface_ids = np.unique(np.concatenate([np.ravel(c) for c in faces.faces.values()]))
+    ids = data.node_ids  # the rows of the surface's nodes, and of the ids check_input refuses
+    rows = np.flatnonzero(np.isin(ids, surface_ids) | (ids < 1) | (ids > MAX_NODE_ID))
+    xyz = coordinates(path, data, rows)
+    ids = ids[rows]
+    del data  # the whole node table, before the history is built
+    return history_from_frames(path, ids, xyz, faces, frames, units)
 
 
 def info(path: str | PathLike[str]) -> dict:

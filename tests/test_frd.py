@@ -660,6 +660,43 @@ def test_compact_frames_give_the_history_of_all_rows(sample_outputs, name):
     assert rows[0] < rows[1]
 
 
+@pytest.mark.parametrize(
+    "name, deck",
+    [("sks/sks_eight_bin.frd", "sks/sks_eight.inp"), ("sks/sks_eight.frd", "sks/sks_eight.inp"),
+     ("retouch/retouch.frd", "retouch/retouch.inp")],
+)  # fmt: skip
+@pytest.mark.parametrize("piece", [256, 1 << 16])
+def test_lean_read_in_pieces_gives_the_history_of_the_whole_mesh(
+    sample_outputs, monkeypatch, name, deck, piece
+):
+    """read() never holds the whole mesh: node, element and CONTACT blocks are decoded in
+    pieces (cut back to whole rows and elements), the elements near the contact are read
+    again after the scan and only the surface's coordinates at the end. At any piece size the
+    history, by the default surface and by a deck's *SURFACE, is the one built from the whole
+    mesh, bit for bit, and the lean parse keeps fewer elements and no coordinates."""
+    from wearpost.readers._contact import contact_faces, history_from_frames
+
+    path, named = sample_outputs / name, f"{sample_outputs / deck}:BEARING"
+    full = frd.parse(path)
+    for name, size in (("_PIECE", piece), ("_ROWS", piece), ("_CHUNK", 4 * piece)):
+        monkeypatch.setattr(_frd_parser, name, size)
+    for surface in (None, named):
+        faces = contact_faces(path, full.elements, full.frames, surface)
+        want = history_from_frames(path, full.node_ids, full.coordinates, faces, full.frames)
+        got = frd.read(path, surface=surface)
+        for key in ("node_ids", "coordinates", "normals"):
+            np.testing.assert_array_equal(getattr(got.surface, key), getattr(want.surface, key))
+        assert got.surface.faces.keys() == want.surface.faces.keys()
+        for ftype, conn in want.surface.faces.items():
+            np.testing.assert_array_equal(got.surface.faces[ftype], conn)
+        for key in ("time", "step", "pressure", "slip", "shear"):
+            np.testing.assert_array_equal(getattr(got, key), getattr(want, key), err_msg=key)
+    lean = frd.parse(path, compact=True, lean=True)
+    np.testing.assert_array_equal(lean.node_ids, full.node_ids)
+    assert lean.coordinates.shape == (0, 3) and list(lean.elements) == list(full.elements)
+    assert sum(map(len, lean.elements.values())) < sum(map(len, full.elements.values()))
+
+
 @pytest.mark.parametrize("name", ASCII_SAMPLES)
 def test_numba_element_block_equals_line_by_line_decoding(name):
     data = (SAMPLE_OUTPUTS / name).read_bytes()
@@ -695,6 +732,8 @@ def test_node_id_tests_by_table_and_by_search_agree():
     table = np.arange(1, 11)  # a dense node table holding the ids tested
     tested = np.array([[3, 4, 5], [9, 10, 1]])[:, :2]  # not contiguous
     assert _frd_rows._known(np.array([3, 5, 9]), table)(tested).tolist() == [[True, False]] * 2
+    none = np.zeros(0, np.int64)  # no id, in a sparse table: nothing is known
+    assert not _frd_rows._known(none, np.array([3, 2**40]))(used).any()
 
 
 @pytest.mark.parametrize("size", [4, 8])

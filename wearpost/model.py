@@ -237,9 +237,9 @@ def _step_numbers(step: npt.ArrayLike, source: str | None) -> np.ndarray:
 def _check_values(name: str, values: np.ndarray, node_ids: np.ndarray, source: str | None) -> None:
     """Raise if ``values`` (K, ...) hold NaN/inf or a magnitude beyond MAX_VALUE, naming the
     first frame (and node, for per-node values) and the value."""
+    if values.size == 0 or -MAX_VALUE <= values.min() and values.max() <= MAX_VALUE:
+        return  # two reductions (a NaN fails both): no temporary of the values' size
     bad = ~(np.abs(values) <= MAX_VALUE)  # NaN too
-    if not bad.any():
-        return
     at = tuple(int(i) for i in np.argwhere(bad)[0])
     where = f"frame {at[0] + 1}" + (f", node {node_ids[at[1]]}" if len(at) > 1 else "")
     infinite = ~np.isfinite(values)
