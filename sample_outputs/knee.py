@@ -31,6 +31,7 @@ from regenerate import (
     print_text,
     step_text,
     surface_text,
+    time_points_text,
     top_faces,
 )
 
@@ -67,9 +68,12 @@ KNEE = dict(
     seat=None,  # wear loops: a first step presses the femur this far down (mm, displacement),
     # so that it reaches a worn insert before the force holds it (None: no such step)
     # cycle
-    n_frames=40,  # written frames of the cycle step (2.5 % of the cycle each)
-    n_sub=2,  # ccx increments per written frame (FREQUENCY): see expected.json
-    # max_flexion_sliding_per_increment_mm (stance and swing)
+    n_frames=40,  # the cycle's 2.5 % steps, each cut into as many increments as sliding needs:
+    slide_error=0.25,  # ccx keeps each increment's slave-master match, so a condyle that
+    # slides d within an increment is measured against a facet plane d^2 / (2 R_sag) off its
+    # surface; an increment may slide no more than that gap is this fraction of the mean
+    # penalty penetration p_mean / k_pen (Hertz at the medial force): 0.47 mm at 168 N,
+    # 0.74 mm at 2600 N (cycle_times; every increment is a written frame)
     n_load=2,  # increments of the load-in step
     # mesh
     h_x=1.0,  # insert element edge across the tracks (mm)
@@ -181,6 +185,31 @@ def contact_path(t, p=KNEE) -> dict[str, dict]:
         L = np.hypot(yi, dR)
         out[name] = dict(x=xi, y=p["R_sag_ins"] * yi / L, arc=th - np.arcsin(yi / L))
     return out
+
+
+def slide_cap(F, p=KNEE) -> np.ndarray:
+    """Largest flexion sliding (mm) an increment may take under the axial force F (N): the
+    facet-plane gap d^2 / (2 R_sag) at most slide_error times the mean penalty penetration
+    of the medial contact, p_mean / k_pen, Hertz at F times the medial share."""
+    f = np.maximum(np.asarray(F, float), 1.0) * medial_share(p)
+    a = hertz_radius(f, p)
+    p_mean = f / (math.pi * a**2)
+    return np.sqrt(2 * p["R_sag"] * p["slide_error"] * p_mean / p["k_pen"])
+
+
+def cycle_times(p=KNEE) -> np.ndarray:
+    """The cycle step's increment ends (cycle time, 0 excluded, 1 included): each 2.5 %
+    step (n_frames of them) cut into the fewest increments that keep every increment's
+    flexion sliding R_sag |d theta| within slide_cap, the cuts equidistributing
+    sliding / slide_cap inside the step."""
+    out = []
+    for k in range(p["n_frames"]):
+        t = np.linspace(k, k + 1, 2001) / p["n_frames"]
+        slide = np.abs(np.diff(np.radians(gait_curve("flexion_deg", t)))) * p["R_sag"]
+        use = np.r_[0.0, np.cumsum(slide / slide_cap(gait_curve("force_N", t[1:]), p))]
+        n = max(1, math.ceil(use[-1] - 1e-9))
+        out += list(np.interp(use[-1] * np.arange(1, n) / n, use, t)) + [t[-1]]
+    return np.round(np.array(out), 10)
 
 
 def hertz_radius(F: float, p=KNEE) -> float:
@@ -313,8 +342,8 @@ def build_knee(mirror: bool = False, p=KNEE) -> str:
     if mirror:
         mirror_model(m)
     side = -1.0 if mirror else 1.0  # rotations about z flip sign in the mirror image
-    n, nsub = p["n_frames"], p["n_sub"]
-    tt = np.linspace(0, 1, n * nsub + 1)
+    times = cycle_times(p)
+    n, tt = len(times), np.r_[0.0, times]
     fmax = gait_curve("force_N", tt).max()
     a0 = hertz_radius(fmax * medial_share(p), p)
     knee_side = "LEFT knee: medial at +x" if mirror else "RIGHT knee: medial at -x"
@@ -327,6 +356,7 @@ def build_knee(mirror: bool = False, p=KNEE) -> str:
     seat_text = "" if not k0 else (
         f"** Step 1: the femur pressed {p['seat']:g} mm down (displacement), for a wear loop.\n"
     )  # fmt: skip
+    cuts = f"{p['n_frames']} steps of {100 / p['n_frames']:g} %"
     head = f"""** wearpost sample output: a total knee under an ISO 14243-3-form walking cycle
 ** Written by sample_outputs/regenerate.py (sample_outputs/knee.py) -- edit the parameters
 ** there, not this file. Units mm, N, MPa, rad. CalculiX 2.20. Output: {fmt} CONTACT
@@ -344,8 +374,9 @@ def build_knee(mirror: bool = False, p=KNEE) -> str:
 ** Slave surfaces (insert top faces S2): MEDIAL, LATERAL (BEARING = both); masters
 **   FEMUR_MEDIAL, FEMUR_LATERAL. Friction mu = {p["mu"]:g}.
 {seat_text}** Step {k0 + 1}: axial force to {f0:g} N (cycle start) in {p["n_load"]} increments.
-** Step {k0 + 2}: one walking cycle (step time = cycle fraction), {n * nsub} increments written
-**   every {nsub}th ({n} frames):
+** Step {k0 + 2}: one walking cycle (step time = cycle fraction) in {n} increments, each ended at a
+**   *TIME POINTS time and written: the cycle's {cuts}, each cut so that no
+**   increment slides the condyle more than slide_cap (knee.py):
 **   flexion (FEMUR_ROT dof 1, rad), axial force (-z on FEMUR_REF, {abs(xf):g} mm medial of
 **   the insert centre: x = {xf * side:g}), varus-valgus free (FEMUR_ROT dof 2),
 **   femur fixed in x, y and internal-external rotation; tibial AP displacement (TRAY_REF
@@ -385,6 +416,7 @@ def build_knee(mirror: bool = False, p=KNEE) -> str:
         amplitude_text("FORCE", tt, gait_curve("force_N", tt)),
         amplitude_text("AP", tt, gait_curve("ap_mm", tt)),
         amplitude_text("IE", tt, side * np.radians(gait_curve("ie_deg", tt))),
+        time_points_text("CYCLE", times),
     ]
     prints = [
         output_text(binary, freq=1, contact_nset="TRACK_NODES"),
@@ -417,11 +449,11 @@ def build_knee(mirror: bool = False, p=KNEE) -> str:
             ),
         ),
         step_text(
-            f"step {k0 + 2}: one walking cycle in {n * nsub} increments, written every {nsub}th "
-            f"({n} frames)",
-            1.0 / (n * nsub),
+            f"step {k0 + 2}: one walking cycle in {n} increments, each written (TIME POINTS=CYCLE)",
+            float(times[0]),
             1.0,
-            "\n".join(
+            sizes=(1e-5, 1.0 / p["n_frames"]),
+            body="\n".join(
                 [
                     "*BOUNDARY, AMPLITUDE=FLEXION",
                     "FEMUR_ROT, 1, 1, 1.",
@@ -431,9 +463,9 @@ def build_knee(mirror: bool = False, p=KNEE) -> str:
                     "TRAY_ROT, 3, 3, 1.",
                     "*CLOAD, AMPLITUDE=FORCE",
                     "FEMUR_REF, 3, -1.",
-                    output_text(binary, freq=nsub, contact_nset="TRACK_NODES"),
-                    print_text("MEDIAL", "FEMUR_MEDIAL", "FEMUR_REF", freq=nsub),
-                    print_text("LATERAL", "FEMUR_LATERAL", "TRAY_REF", freq=nsub),
+                    output_text(binary, freq="CYCLE", contact_nset="TRACK_NODES"),
+                    print_text("MEDIAL", "FEMUR_MEDIAL", "FEMUR_REF", freq="CYCLE"),
+                    print_text("LATERAL", "FEMUR_LATERAL", "TRAY_REF", freq="CYCLE"),
                 ]
             ),
         ),
@@ -443,18 +475,17 @@ def build_knee(mirror: bool = False, p=KNEE) -> str:
 
 def expected_knee(p=KNEE) -> dict:
     """Values a test may check, from the imposed motion, load and geometry."""
-    n, nsub = p["n_frames"], p["n_sub"]
-    t = np.linspace(0, 1, n + 1)
+    t = np.r_[0.0, cycle_times(p)]
     path = contact_path(t, p)
-    tt = np.linspace(0, 1, n * nsub + 1)
-    th = np.radians(gait_curve("flexion_deg", tt))
+    th = np.radians(gait_curve("flexion_deg", t))
     slide = np.abs(np.diff(th)) * p["R_sag"]
+    force = gait_curve("force_N", t)
     return dict(
         side="knee: right knee, medial at -x; knee_mirror: left knee, medial at +x",
-        frames={"step1": p["n_load"], "step2": n},
-        step2_increments=n * nsub,
+        frames={"step1": p["n_load"], "step2": len(t) - 1},
+        step2_increments=len(t) - 1,
         cycle_time=t.tolist(),
-        axial_force_N=gait_curve("force_N", t).tolist(),
+        axial_force_N=force.tolist(),
         load_in_force_N=float(gait_curve("force_N", 0.0)),
         flexion_deg=gait_curve("flexion_deg", t).tolist(),
         ap_mm=gait_curve("ap_mm", t).tolist(),
@@ -463,12 +494,11 @@ def expected_knee(p=KNEE) -> dict:
         medial_share_lever_rule=medial_share(p),
         friction_mu=p["mu"],
         max_flexion_sliding_per_increment_mm=float(slide.max()),
+        max_sliding_over_cap=float((slide / slide_cap(force[1:], p)).max()),
         rigid_contact_path={
             k: dict(x_mm=v["x"].tolist(), y_mm=v["y"].tolist()) for k, v in path.items()
         },
-        hertz_radius_at_peak_medial_force_mm=hertz_radius(
-            gait_curve("force_N", tt).max() * medial_share(p), p
-        ),
+        hertz_radius_at_peak_medial_force_mm=hertz_radius(force.max() * medial_share(p), p),
     )
 
 

@@ -330,6 +330,13 @@ def amplitude_text(name: str, t, v) -> str:
     return "\n".join(lines)
 
 
+def time_points_text(name: str, times) -> str:
+    """A *TIME POINTS set (step times), six to a line."""
+    values = [f"{t:.10g}" for t in times]
+    rows = [", ".join(values[c : c + 6]) for c in range(0, len(values), 6)]
+    return "\n".join([f"*TIME POINTS, NAME={name}", *rows])
+
+
 def materials_text(pe_elsets, rigid_elsets) -> str:
     out = [
         "** ---- materials: UHMWPE linear elastic; counterface CoCr (made rigid below)",
@@ -406,26 +413,34 @@ def output_text(
     binary: bool,
     node_u: bool = False,
     node_nset: str | None = None,
-    freq: int = 1,
+    freq: int | str = 1,
     contact_nset: str | None = None,
 ) -> str:
     """Output cards; contact_nset limits the CONTACT rows to that node set (an NSET on
     *CONTACT FILE/OUTPUT is not in the 2.20 manual but is honoured: without it every node of
-    every element gets a row)."""
+    every element gets a row). freq: every freq-th increment, or the name of a *TIME POINTS
+    set (output at those times only)."""
     kind = "OUTPUT" if binary else "FILE"
+    when = when_text(freq)
     out = []
     if node_u:
         extra = f", NSET={node_nset}" if node_nset else ""
-        out += [f"*NODE {kind}, FREQUENCY={freq}{extra}", "U"]
+        out += [f"*NODE {kind}, {when}{extra}", "U"]
     cset = f", NSET={contact_nset}" if contact_nset else ""
-    out += [f"*CONTACT {kind}, FREQUENCY={freq}{cset}", "CDIS, CSTR"]
+    out += [f"*CONTACT {kind}, {when}{cset}", "CDIS, CSTR"]
     return "\n".join(out)
 
 
-def print_text(slave: str, master: str, refset: str | None, freq: int = 1) -> str:
-    out = [f"*CONTACT PRINT, SLAVE={slave}, MASTER={master}, TOTALS=ONLY, FREQUENCY={freq}", "CF"]
+def when_text(freq: int | str) -> str:
+    """An output card's FREQUENCY=n, or TIME POINTS=NAME for a *TIME POINTS set's name."""
+    return f"TIME POINTS={freq}" if isinstance(freq, str) else f"FREQUENCY={freq}"
+
+
+def print_text(slave: str, master: str, refset: str | None, freq: int | str = 1) -> str:
+    when = when_text(freq)
+    out = [f"*CONTACT PRINT, SLAVE={slave}, MASTER={master}, TOTALS=ONLY, {when}", "CF"]
     if refset:
-        out += [f"*NODE PRINT, NSET={refset}, FREQUENCY={freq}", "U, RF"]
+        out += [f"*NODE PRINT, NSET={refset}, {when}", "U, RF"]
     return "\n".join(out)
 
 
@@ -453,19 +468,22 @@ def lines(a: float, b: float, h: float) -> np.ndarray:
 
 
 def step_text(
-    title: str, inc: float, period: float, body: str, inc_max: int = 1000, nlgeom: bool = True
+    title: str,
+    inc: float,
+    period: float,
+    body: str,
+    inc_max: int = 1000,
+    nlgeom: bool = True,
+    sizes: tuple[float, float] | None = None,
 ) -> str:
+    """A *STATIC step of fixed increments inc (DIRECT), or, with sizes = (smallest,
+    largest), ccx's own incrementation from inc (what *TIME POINTS output needs: ccx then
+    ends an increment at every time point)."""
     card = f"*STEP, NLGEOM, INC={inc_max}" if nlgeom else f"*STEP, INC={inc_max}"
-    return "\n".join(
-        [
-            f"** ==== {title}",
-            card,
-            "*STATIC, DIRECT",
-            f"{inc:.10g}, {period:.10g}",
-            body,
-            "*END STEP",
-        ]
-    )
+    static = ["*STATIC, DIRECT", f"{inc:.10g}, {period:.10g}"]
+    if sizes:
+        static = ["*STATIC", f"{inc:.10g}, {period:.10g}, {sizes[0]:.10g}, {sizes[1]:.10g}"]
+    return "\n".join([f"** ==== {title}", card, *static, body, "*END STEP"])
 
 
 def deck(parts) -> str:

@@ -43,12 +43,15 @@ def run(folder):
 
 def deck_frame_times() -> np.ndarray:
     """% gait of the baseline and every written increment of the deck's last step (the
-    cycle), from its *STATIC line (increment, step time) and *CONTACT FILE FREQUENCY."""
-    last = (SAMPLES / "knee" / "knee.inp").read_text().split("*STEP")[-1]
-    increment, period = map(float, re.search(r"\*STATIC.*\n([^*\n]+)", last).group(1).split(","))
-    every = int(re.search(r"\*CONTACT FILE, FREQUENCY=(\d+)", last).group(1))
-    frames = round(period / (increment * every))
-    return 100.0 * np.arange(frames + 1) * increment * every / period
+    cycle): 0 and the step times of its *TIME POINTS set (each a written increment), over
+    the step's period on its *STATIC line."""
+    deck = (SAMPLES / "knee" / "knee.inp").read_text()
+    last = deck.split("*STEP")[-1]
+    period = float(re.search(r"\*STATIC\n([^*\n]+)", last).group(1).split(",")[1])
+    name = re.search(r"\*CONTACT FILE, TIME POINTS=(\w+)", last).group(1)
+    rows = re.search(rf"\*TIME POINTS, NAME={name}\n([^*]+)", deck).group(1)
+    times = [float(v) for v in rows.replace(",", " ").split()]
+    return 100.0 * np.r_[0.0, times] / period
 
 
 def lines(fig) -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -63,14 +66,16 @@ def test_per_compartment_curves_plot_the_h5_values_over_the_decks_increments(run
     with h5py.File(run.path) as f:
         in_cycle = f["frames/in_cycle"][()].astype(bool)
         frames = np.r_[np.flatnonzero(in_cycle)[0] - 1, np.flatnonzero(in_cycle)]
-        assert len(frames) == len(gait) == 41  # the baseline and 40 frames at 2.5 %
+        # the baseline and every increment of the cycle (at least the 40 steps of 2.5 %)
+        assert len(frames) == len(gait) > 40
         expected = {"knee": f[f"frames/{quantity}"][()][frames]}
         for region in REGIONS:
             expected[f"knee {region}"] = f[f"regions/{region}/frames/{quantity}"][()][frames]
     tag = " (rim)" if quantity == "contact_area" else ""
     for label, values in expected.items():
         x, y = drawn[label + tag]
-        np.testing.assert_allclose(x, gait, rtol=0, atol=1e-9)
+        # % gait from the .frd's times (total time, 10 digits) against the deck's step times
+        np.testing.assert_allclose(x, gait, rtol=0, atol=1e-6)
         np.testing.assert_array_equal(y, values)
     # the medial compartment carries the larger share at the first force peak (15 %)
     peak = int(np.argmin(np.abs(gait - 15.0)))

@@ -100,6 +100,21 @@ def test_frd_is_the_decks_run(job):
         np.testing.assert_array_equal(np.sort(f.node_ids), nset("TRACK_NODES"))
 
 
+def test_the_cycle_is_written_at_its_time_points_and_slides_within_the_cap(knee_module):
+    """Every increment of the cycle ends at a *TIME POINTS time and is written (ccx's own
+    incrementation, largest increment 2.5 %), so the flexion sliding between two written
+    frames bounds every increment's: within slide_cap of the force (knee.py) to the 2001-
+    point grid the cuts are placed on."""
+    e = expected()
+    data = frd.parse(sample("knee/knee.frd"))
+    cycle = np.array([f.time for f in data.frames if f.step == 2]) - 1.0  # after the load-in
+    times = np.array(e["cycle_time"])
+    np.testing.assert_allclose(cycle, times[1:], rtol=0, atol=2e-5)  # the .frd's 6 digits
+    slide = np.abs(np.diff(np.radians(e["flexion_deg"]))) * knee_module.KNEE["R_sag"]
+    cap = knee_module.slide_cap(np.array(e["axial_force_N"][1:]))
+    assert (slide <= 1.01 * cap).all() and len(cycle) > 40
+
+
 def test_axial_force_is_recovered_every_frame(compartments):
     e = expected()
     _, frames = compartments["knee", "BEARING"]
@@ -107,14 +122,18 @@ def test_axial_force_is_recovered_every_frame(compartments):
     # the .dat totals (ccx's own integration points): fz of the two pairs is the applied force
     pairs = dat.read_contact_totals(sample("knee/knee.dat"))
     np.testing.assert_allclose(-sum(p.force[:, 2] for p in pairs), force, rtol=1e-3)
-    # wearpost's integral of the nodal CPRESS: measured -8..+4 % where F >= 2 kN (contact
-    # radius 4 mm against the 1 mm slave grid, little flexion); at the fastest flexion
-    # (early stance, pre-swing and swing: 1.2-3.1 mm of sliding per increment, while ccx
-    # keeps each increment's slave-master match) the nodal field overshoots: -16 % to 3.9x
+    # wearpost's integral of the nodal CPRESS (rim): measured 0.85-1.19 of it wherever
+    # F >= 200 N, the whole cycle's median 0.999 (on the 1 mm slave grid a patch of radius
+    # 2-4 mm moving across the nodes swings it by about +-10 % frame to frame; Hertz at 3.3
+    # elements per radius: +6 %); 0.81-1.65 at 168 N (contact radius 1.7 mm, under two
+    # elements: -14 % at the static load-in), the 1.65 at the flexion reversal (74.3 %),
+    # where the tray's AP and IE motion, not in slide_cap, slide 0.63 mm in the increment.
+    # Before the increments were cut by sliding (2 a 2.5 % step): up to 3.9x in swing.
     ratio = frames["normal_force"] / force
-    peak = force >= 2000.0
-    assert 0.90 < ratio[peak].min() and ratio[peak].max() < 1.06
-    assert 0.8 < ratio.min() and ratio.max() < 4.0
+    loaded = force >= 200.0
+    assert 0.84 < ratio[loaded].min() and ratio[loaded].max() < 1.21
+    assert 0.8 < ratio.min() and ratio.max() < 1.7
+    assert abs(np.median(ratio[e["frames"]["step1"] :]) - 1) < 0.02
 
 
 def test_run_needs_no_options(tmp_path):
@@ -140,12 +159,13 @@ def test_mirror_swaps_medial_and_lateral(compartments):
         sign = -1 if name == "MEDIAL" else 1
         assert (sign * h.surface.coordinates[:, 0] > 0).all()
         # per-compartment force and nodal pressure agree to solver round-off (ASCII 6 digits
-        # against binary float32): measured 0.7 N of 2600 N; 99.9 % of the node-frames within
-        # 1e-3 MPa, a few rim nodes in 4 frames up to 1.4 MPa (3.6 % of that frame's peak)
+        # against binary float32): measured 0.6 N of 2600 N; 99.86 % (lateral) and 99.92 %
+        # (medial) of the node-frames within 1e-3 MPa, 4-8 rim nodes in 17 and 34 of the 216
+        # frames up to 1.47 MPa (7 % of that frame's peak)
         np.testing.assert_allclose(frames_m["normal_force"], frames["normal_force"], rtol=0,
                                    atol=1e-3 * force.max())  # fmt: skip
         dp = np.abs(hm.pressure - h.pressure)
-        assert np.quantile(dp, 0.999) < 1e-3 and dp.max() < 2.0
+        assert np.quantile(dp, 0.998) < 1e-3 and dp.max() < 2.0
 
 
 def test_medial_carries_the_lever_rule_share(compartments):

@@ -119,10 +119,11 @@ def test_cslip_basis_gives_the_imposed_global_slip():
 
 
 def test_samples_stay_small():
-    # the budget of a clone's sample folder: 19 MB of sphere/pin/Hertz cases and 9.6 MB of the
-    # knee (two decks of rigid condyle meshes, the ASCII .frd and its binary mirror twin)
+    # the budget of a clone's sample folder: 21 MB of sphere/pin/Hertz/paper cases and 28 MB
+    # of the knee (two decks of rigid condyle meshes, the ASCII .frd and its binary mirror
+    # twin, each with the 214 increments the cycle needs: ccx writes every *TIME POINTS time)
     total = sum(p.stat().st_size for p in SAMPLES.rglob("*") if p.is_file())
-    assert total < 32e6
+    assert total < 52e6
 
 
 def test_shear_traction_is_coulomb_friction_where_sliding():
