@@ -2,9 +2,9 @@
 
     python benchmarks/bench_frd.py [--runs N] [--solve-only] [--fine] [FILE.frd ...]
 
-Files: the largest shipped sample .frd, and a rigid block sliding on a UHMWPE slab (25,722
-nodes, 28 increments, DISP of every node and a CONTACT row for every node each increment: 101
-MB) solved once with ccx (one thread) into ~/.cache/wearpost-bench/, ASCII and its binary twin
+Files: the shipped figure-eight (sks_eight.frd) and knee samples, and a rigid block sliding
+on a UHMWPE slab (25,722 nodes, 28 increments, DISP of every node and a CONTACT row for every
+node each increment: 101 MB) solved once with ccx (one thread) into ~/.cache/wearpost-bench/, ASCII and its binary twin
 (*NODE OUTPUT / *CONTACT OUTPUT, 33 MB), reused while its deck is unchanged; the solve's wall
 time is stored beside it and printed (802 s and 536 s on a loaded 2-core VM). ``--fine``: the
 slab at 101,404 nodes and 12 increments instead (about 170 MB ASCII; its solve takes about an
@@ -25,9 +25,12 @@ For each file (median of N runs, warm: the numba parser compiled or loaded first
   (the compact CONTACT rows) held while the history is built, with those of what the lean
   parse holds until then (node ids, the elements near the contact), against the same arrays.
 
-Medians of the whole-block reader on the loaded 2-core VM (load average 2.7-3.1, 5 and 9
-runs): the binary slab 0.015-0.016 s (wearpost.read, 3.0-3.9x ``cat``), frd.parse 0.009-0.011
-s (1.9-2.3x ``cat``); the ASCII slab 0.063-0.072 s (15-18x faster than pyvista-frd-reader).
+Medians of 5 on the quiet 2-core VM (load average 0.3-0.4), wall: sks_eight 0.016 s (5.4x
+faster than pyvista-frd-reader, 20x ``cat``); the knee, 19 MB of 216 CONTACT blocks of 900
+rows, 0.062 s (5.0x: on small blocks the per-block work, not the bytes, sets the time); the
+ASCII slab 0.084 s (15.1x, 6.3x ``cat``); the binary slab 0.018 s (13.7x, 4.7x ``cat``;
+frd.parse 0.013 s, 3.5x: the lean parse reads the element blocks twice; the whole-block reader
+measured 0.015-0.016 s and 0.009-0.011 s at load 2.7-3.1).
 
 Peak RSS (3 runs each, load average 2.5-3.1 while two ccx solves ran): the binary and the
 ASCII slab 1.3 MB above the warm process (2.0x the 0.66 MB of contact arrays; 3.8 MB, 5.8x,
@@ -301,8 +304,9 @@ def main() -> None:
     if args.solve_only:
         return
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
-    largest = max((ROOT / "sample_outputs").rglob("*.frd"), key=lambda p: p.stat().st_size)
-    named = [("largest sample", largest), ("slab, ASCII", cases[0][0])]
+    samples = ROOT / "sample_outputs"
+    named = [("figure eight (sks)", samples / "sks" / "sks_eight.frd")]
+    named += [("knee", samples / "knee" / "knee.frd"), ("slab, ASCII", cases[0][0])]
     named += [("slab, binary twin", cases[1][0])] + [("named", path) for path in args.files]
     for label, path in named:
         measure(label, path, args.runs)
