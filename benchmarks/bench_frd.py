@@ -2,13 +2,14 @@
 
     python benchmarks/bench_frd.py [--runs N] [--solve-only] [--fine] [FILE.frd ...]
 
-Files: the shipped figure-eight (sks_eight.frd) and knee samples, and a rigid block sliding
-on a UHMWPE slab (25,722 nodes, 28 increments, DISP of every node and a CONTACT row for every
-node each increment: 101 MB) solved once with ccx (one thread) into ~/.cache/wearpost-bench/, ASCII and its binary twin
-(*NODE OUTPUT / *CONTACT OUTPUT, 33 MB), reused while its deck is unchanged; the solve's wall
-time is stored beside it and printed (802 s and 536 s on a loaded 2-core VM). ``--fine``: the
-slab at 101,404 nodes and 12 increments instead (about 170 MB ASCII; its solve takes about an
-hour a file on a shared 2-core machine). Extra .frd files may be named.
+Files: the shipped figure-eight (sks_eight.frd) and knee samples, and a rigid block sliding on
+a UHMWPE slab (25,722 nodes, 28 increments, DISP of every node and a CONTACT row for every node
+each increment: 101 MB) solved once with ccx (one thread) into ~/.cache/wearpost-bench/, ASCII
+and its binary twin (*NODE OUTPUT / *CONTACT OUTPUT, 33 MB), reused while its deck is
+unchanged; the solve's wall time is stored beside it and printed (802 s and 536 s on a loaded
+2-core VM). ``--fine``: the slab at 101,404 nodes and 12 increments instead (about 170 MB
+ASCII; its solve takes about an hour a file on a shared 2-core machine). Extra .frd files may
+be named.
 
 For each file (median of N runs, warm: the numba parser compiled or loaded first):
 
