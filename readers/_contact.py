@@ -212,12 +212,12 @@ def _frame_arrays(
     k, n = len(frames), len(surface_ids)
     pressure = np.zeros((k, n))
     glob = frames[0].slip is not None
-    s12 = np.zeros((k, n, 3))
+    slip = np.zeros((k, n, 3))
     shear = np.zeros((k, n)) if all(f.shear is not None for f in frames) else None
     seen = np.zeros(n, dtype=bool)
     for j, f in enumerate(frames):
         if j:
-            s12[j] = s12[j - 1]
+            slip[j] = slip[j - 1]
         ids = np.asarray(f.node_ids, dtype=np.int64)
         at = np.searchsorted(surface_ids, ids).clip(max=n - 1)
         on = surface_ids[at] == ids
@@ -225,15 +225,15 @@ def _frame_arrays(
         seen[at] = True
         pressure[j, at] = f.pressure[on]
         if glob:
-            s12[j, at] = f.slip[on]
+            slip[j, at] = f.slip[on]
         else:
-            s12[j, at, 0] = f.slip1[on]
-            s12[j, at, 1] = f.slip2[on]
+            slip[j, at, 0] = f.slip1[on]
+            slip[j, at, 1] = f.slip2[on]
         if shear is not None:
             shear[j, at] = f.shear[on]
     if not seen.any():
         raise WearpostError("no CONTACT row belongs to the chosen surface: wrong node set?", source)
-    return pressure, s12, shear
+    return pressure, slip, shear
 
 
 def history_from_frames(

@@ -494,7 +494,6 @@ def expected_knee(p=KNEE) -> dict:
         medial_share_lever_rule=medial_share(p),
         friction_mu=p["mu"],
         max_flexion_sliding_per_increment_mm=float(slide.max()),
-        max_sliding_over_cap=float((slide / slide_cap(force[1:], p)).max()),
         rigid_contact_path={
             k: dict(x_mm=v["x"].tolist(), y_mm=v["y"].tolist()) for k, v in path.items()
         },

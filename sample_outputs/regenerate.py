@@ -322,19 +322,21 @@ def block_nodes(blk: dict, where) -> list[int]:
     return out
 
 
+def data_lines(card: str, items: list[str], per_line: int) -> str:
+    """A keyword card and its data items, per_line to a line."""
+    rows = [", ".join(items[c : c + per_line]) for c in range(0, len(items), per_line)]
+    return "\n".join([card, *rows])
+
+
 def amplitude_text(name: str, t, v) -> str:
-    lines = [f"*AMPLITUDE, NAME={name}"]
+    """An *AMPLITUDE of (time, value) pairs, four to a line."""
     pairs = [f"{a:.10g}, {b:.10g}" for a, b in zip(t, v, strict=True)]
-    for c in range(0, len(pairs), 4):
-        lines.append(", ".join(pairs[c : c + 4]))
-    return "\n".join(lines)
+    return data_lines(f"*AMPLITUDE, NAME={name}", pairs, 4)
 
 
 def time_points_text(name: str, times) -> str:
     """A *TIME POINTS set (step times), six to a line."""
-    values = [f"{t:.10g}" for t in times]
-    rows = [", ".join(values[c : c + 6]) for c in range(0, len(values), 6)]
-    return "\n".join([f"*TIME POINTS, NAME={name}", *rows])
+    return data_lines(f"*TIME POINTS, NAME={name}", [f"{t:.10g}" for t in times], 6)
 
 
 def materials_text(pe_elsets, rigid_elsets) -> str:
