@@ -17,7 +17,7 @@ from wearpost.readers import read
 from wearpost.readers.dat import read_contact_totals
 
 from wearpost.analysis import analyze
-from wearpost.contact import AREA_ESTIMATORS, contact_area, frame_contact
+from wearpost.contact import AREA_ESTIMATORS, contact_area, frame_contact, rim_field
 from wearpost.errors import WearpostError
 from wearpost.quadrature import SurfaceQuadrature
 
@@ -62,19 +62,21 @@ def test_rim_is_exact_where_p_squared_is_linear(ftype, subdivisions):
     assert abs(area - x0 * W) <= bound
 
 
-def hertz_field(n: int, a: float = 1.3, p0: float = 50.0):
-    """p0 sqrt(1 - r^2/a^2) about the centre of [0, 4]^2 on an n x n quad mesh."""
-    surface = plate("quad", n, n, 4.0, 4.0)
+def hertz_field(n: int, a: float = 1.3, p0: float = 50.0, ftype: str = "quad"):
+    """p0 sqrt(1 - r^2/a^2) about the centre of [0, 4]^2 on an n x n mesh of ``ftype``."""
+    surface = plate(ftype, n, n, 4.0, 4.0)
     x, y = surface.coordinates[:, 0] - 2, surface.coordinates[:, 1] - 2
     return surface, (p0 * np.sqrt(np.clip(1 - (x**2 + y**2) / a**2, 0, None)))[None]
 
 
 def test_rim_converges_on_an_exact_hertz_field():
     # On an exact Hertzian field (no solver averaging at the rim) the film places the edge
-    # within one element (error of order h); the rim extrapolation of the quadratic q
-    # converges faster: between h = 0.2 and 0.05 its error falls at least 8x (order >= 1.5),
-    # below the film's at every size. (The tributary area of exact nodal data converges
-    # too; on solver output its rim nodes carry averaged pressures: see the Hertz tests.)
+    # within one element (error of order h); rim reconstructs the quadratic q exactly at
+    # the nodes (next test) and errs only by the bilinear interpolation of q and the
+    # sub-grid's sampling: between h = 0.2 and 0.05 its error falls at least 8x (order
+    # >= 1.5; measured 0.79, 0.21, 0.019 %), below the film's at every size. (The
+    # tributary area of exact nodal data converges too; on solver output its rim nodes
+    # carry averaged pressures: see the Hertz tests.)
     a = 1.3
     errors = {e: [] for e in AREA_ESTIMATORS}
     for n in (20, 40, 80):
@@ -85,7 +87,37 @@ def test_rim_converges_on_an_exact_hertz_field():
     assert errors["rim"][0] / errors["rim"][-1] >= 8
     for k in range(3):
         assert errors["rim"][k] < errors["film"][k]
-    assert errors["rim"][-1] < 0.01
+    assert errors["rim"][-1] < 0.001
+
+
+@pytest.mark.parametrize("ftype", FACE_TYPES)
+def test_rim_on_an_exact_hertz_field_of_every_face_type(ftype):
+    # 16 x 16 faces on 4 mm, a = 1.3 mm: 5.2 faces per contact radius. Measured: -1.2 %
+    # (triangles), -0.1 % (tri6), -1.3 % (quads), +0.1 % (quad8); the film +8.7 to +32 %.
+    # On quadratic faces a face with no node above 0 must count nothing: interpolating
+    # negative nodal values with negative corner weights overshoots above 0 (+30 to +39 %
+    # when such faces counted).
+    a = 1.3
+    surface, p = hertz_field(16, a, ftype=ftype)
+    rim, film = (contact_area(surface, p, e)[0] / (math.pi * a**2) - 1 for e in ("rim", "film"))
+    assert abs(rim) < 0.02 and film > 0.08
+
+
+@pytest.mark.parametrize("n", [20, 40])
+def test_rim_extrapolates_hertz_q_exactly(n):
+    # q = p^2 = p0^2 (1 - r^2/a^2) is quadratic: each interior node's quadratic fit over its
+    # two face rings is exact, so is its extrapolation to the two rings beyond the interior
+    # (every node within half an element of the edge, h = 4/n), and the tangent-plane
+    # extrapolation (the force region) lies above it: the tangent of a concave q.
+    a, p0 = 1.3, 50.0
+    surface, p = hertz_field(n, a, p0)
+    x, y = surface.coordinates[:, 0] - 2, surface.coordinates[:, 1] - 2
+    exact = p0**2 * (1 - (x**2 + y**2) / a**2)
+    rim = rim_field(SurfaceQuadrature(surface), p)[0]
+    near = np.hypot(x, y) < a + 2 / n
+    np.testing.assert_allclose(rim[near, 0], exact[near], rtol=0, atol=1e-9 * p0**2)
+    assert (rim[near, 1] >= exact[near] - 1e-9 * p0**2).all()
+    assert (rim[near, 1] > exact[near] + 1.0).any()
 
 
 @pytest.mark.parametrize("ftype", ["triangle", "quad"])
@@ -109,9 +141,10 @@ def test_rim_lies_inside_the_film_on_linear_faces(ftype, seed):
 
 
 def test_rim_is_invariant_under_a_rigid_motion():
-    # The tangent-plane gradients do not depend on where the plate lies: the same area and
-    # force, and the centre moved with it.
-    surface, p = hertz_field(20)
+    # The tangent-plane fits do not depend on where the plate lies: the same area and force,
+    # and the centre moved with it. (a = 1.27 mm: the exactly reconstructed q = p^2 of
+    # a = 1.3 mm is zero to round-off at some sub-grid samples, which then flip.)
+    surface, p = hertz_field(20, a=1.27)
     c, s = math.cos(0.7), math.sin(0.7)
     rotation = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]) @ np.array(
         [[c, -s, 0], [s, c, 0], [0, 0, 1]]
@@ -183,24 +216,23 @@ def hertz_errors() -> dict[str, dict[str, np.ndarray]]:
 
 
 @pytest.mark.parametrize(
-    "case",
+    "case,frame",
     [
-        "hertz",
-        "hertz_030",
+        ("hertz", 0), ("hertz", 1), ("hertz_030", 0), ("hertz_030", 1), ("hertz_060", 1),
         pytest.param(
-            "hertz_060",
+            "hertz_060", 0,
             marks=pytest.mark.xfail(
                 strict=True,
-                reason="0.6 mm: 3.3 (2.6) elements per contact radius at full (half) load; "
-                "rim is +10.8 % (+31 %)",
+                reason="0.6 mm at half load: 2.6 elements per contact radius, rim +15.6 %",
             ),
         ),
     ],
-)
-def test_default_within_10_percent_of_hertz(hertz_errors, case):
-    # at both frames (half and full load)
+)  # fmt: skip
+def test_default_within_10_percent_of_hertz(hertz_errors, case, frame):
+    # frame 0: half load, 1: full load (measured: +3.0 / +1.7 % at 0.15 mm, +4.5 / +0.4 %
+    # at 0.3 mm, +15.6 / +6.5 % at 0.6 mm)
     assert EXPECTED[case]["element_size_mm"] in (0.15, 0.3, 0.6)
-    assert (np.abs(hertz_errors[case][AREA_ESTIMATORS[0]]) <= 0.10).all()
+    assert abs(hertz_errors[case][AREA_ESTIMATORS[0]][frame]) <= 0.10
 
 
 @pytest.mark.parametrize("case", HERTZ_CASES)

@@ -271,15 +271,21 @@ class SurfaceQuadrature:
                 edges.append(ring.ravel())
             key = np.unique(np.concatenate(pairs))
             i, k = key // n, key % n
-            normal = s.normals[i]
-            helper = np.where(np.abs(normal[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
-            t1 = np.cross(normal, helper)
-            t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
-            t2 = np.cross(normal, t1)
-            d = s.coordinates[k] - s.coordinates[i]
-            offset = np.stack([(d * t1).sum(axis=1), (d * t2).sum(axis=1)], axis=1)
+            offset = tangent_offsets(s, i, k)
             self._pairs = (i, k, offset, np.isin(key, np.concatenate(edges)))
         return self._pairs
+
+
+def tangent_offsets(surface: Surface, i: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """x_k - x_i (P, 2) [length] in the tangent basis of node i that :meth:`node_pairs` uses:
+    t1 = n x e (e the x axis, or the y axis where n is within 26 degrees of x), t2 = n x t1."""
+    normal = surface.normals[i]
+    helper = np.where(np.abs(normal[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
+    t1 = np.cross(normal, helper)
+    t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
+    t2 = np.cross(normal, t1)
+    d = surface.coordinates[k] - surface.coordinates[i]
+    return np.stack([(d * t1).sum(axis=1), (d * t2).sum(axis=1)], axis=1)
 
 
 def as_quadrature(surface: Surface | SurfaceQuadrature) -> SurfaceQuadrature:
