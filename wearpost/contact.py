@@ -24,6 +24,8 @@ faces x cells temporaries.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numba
 import numpy as np
 from scipy import sparse
@@ -95,6 +97,69 @@ def _add_contact_area(
                 moment[k, d] += m_k[d]
 
 
+@numba.njit(cache=True, nogil=True)
+def _extrapolate(start, k, offset, q, loaded, interior, bound, grad, grad2, hess, out):
+    """Per frame f: out[f] (N,) by :func:`rim_field`'s rule from q (K, N) and the fits at
+    the ``interior`` nodes (``grad`` (K, N, 2); ``grad2`` (K, N, 2) and ``hess`` (K, N, 3)
+    as (h11, h12, h22)): q there, extrapolated over two rings around them at most
+    ``bound`` (K, N), then the rest from ``loaded`` (K, N). The node pairs (i, k) are
+    grouped by i, node i's at ``start[i]:start[i + 1]``, with x_k - x_i in i's tangent
+    basis ``offset`` (P, 2), and symmetric."""
+    n = q.shape[1]
+    best = np.empty(n)
+    source = np.empty(n, np.intp)
+    through = np.empty(n, np.intp)
+    for f in range(q.shape[0]):
+        value = out[f]
+        g, g2, h = grad[f].copy(), grad2[f].copy(), hess[f].copy()
+        reached = interior[f].copy()
+        for j in range(n):
+            value[j] = q[f, j] if reached[j] else np.nan
+        for _ in range(2):
+            source[:] = -1
+            for i in range(n):
+                if not reached[i]:
+                    continue
+                for pair in range(start[i], start[i + 1]):
+                    j = k[pair]
+                    if reached[j]:
+                        continue
+                    dx, dy = offset[pair, 0], offset[pair, 1]
+                    linear = value[i] + (g[i, 0] * dx + g[i, 1] * dy)
+                    form = h[i, 0] * (dx * dx) + 2.0 * h[i, 1] * dx * dy + h[i, 2] * (dy * dy)
+                    curved = value[i] + (g2[i, 0] * dx + g2[i, 1] * dy) + 0.5 * form
+                    estimate = np.minimum(linear, curved)
+                    # the smallest estimate at j, the first of equal ones, NaN only without
+                    # another
+                    if (
+                        source[j] < 0
+                        or estimate < best[j]
+                        or (np.isnan(best[j]) and not np.isnan(estimate))
+                    ):
+                        best[j], source[j], through[j] = estimate, i, pair
+            for j in range(n):
+                i = source[j]
+                if i < 0:
+                    continue
+                dx, dy = offset[through[j], 0], offset[through[j], 1]
+                value[j] = np.minimum(best[j], bound[f, j])
+                g[j, 0], g[j, 1] = g[i, 0], g[i, 1]
+                g2[j, 0] = g2[i, 0] + (h[i, 0] * dx + h[i, 1] * dy)
+                g2[j, 1] = g2[i, 1] + (h[i, 1] * dx + h[i, 2] * dy)
+                h[j, 0], h[j, 1], h[j, 2] = h[i, 0], h[i, 1], h[i, 2]
+                reached[j] = True
+        for j in range(n):
+            if not reached[j] and loaded[f, j]:
+                value[j] = q[f, j]
+        for j in range(n):
+            if not reached[j] and not loaded[f, j]:
+                top = 1.0
+                for pair in range(start[j], start[j + 1]):
+                    if loaded[f, k[pair]]:
+                        top = max(top, value[k[pair]])
+                value[j] = -top
+
+
 def rim_field(quad: SurfaceQuadrature, pressure: np.ndarray, threshold: float = 0.0) -> np.ndarray:
     """The signed fields q (K, N, 2) [pressure^2] whose zero levels are the ``rim`` edges:
     ``[..., 0]`` the quadratic reconstruction (the contact area), ``[..., 1]`` the tangent-
@@ -114,65 +179,79 @@ def rim_field(quad: SurfaceQuadrature, pressure: np.ndarray, threshold: float = 
     non-negative values there, so no face reaches more than n_j times it: an unloaded node
     stays at or below the threshold, a rim node with a small averaged pressure keeps the
     edge near it. The rest: a loaded node keeps p^2 - threshold^2 (a contact without an
-    interior), an unloaded node gets minus the largest q of its loaded neighbours (-1
-    without any).
+    interior), an unloaded node gets minus the larger of 1 and the largest q of
+    its loaded neighbours.
+
+    The frames are independent: the fits of a block of frames are taken at once, over the
+    disjoint copies of the surface that their nodes form, and the extrapolation is a numba
+    loop over the frames (:func:`_extrapolate`).
     """
     i, k, offset, edge = quad.node_pairs()
-    i2, k2, offset2 = _two_ring_pairs(quad)
-    n = quad.surface.n_nodes
-    dx, dy = offset[:, 0], offset[:, 1]
+    ring = _Pairs.grouped(i, k, offset, quad.surface.n_nodes)
+    two_ring = _two_ring_pairs(quad)
     out = np.empty(pressure.shape + (2,))
-    for f, p in enumerate(pressure):
+    block = max(1, 2**18 // two_ring.i.size)  # frames: bounds the pair arrays
+    for lo in range(0, pressure.shape[0], block):
+        p = pressure[lo : lo + block]
         loaded = p > threshold
         q = np.where(loaded, p**2 - threshold**2, 0.0)
-        interior = loaded & (np.bincount(i[edge], ~loaded[k[edge]], minlength=n) == 0)
-        both = interior[i] & interior[k]
-        grad = _least_squares_gradient(i[both], dx[both], dy[both], q[k[both]] - q[i[both]], n)
-        near = np.flatnonzero(interior[i2] & interior[k2])
-        fit = _least_squares_quadratic(i2[near], offset2[near], q[k2[near]] - q[i2[near]], grad)
-        flat = (grad, np.zeros((n, 3)))
-        for m, (grad2, hess) in enumerate((fit, flat)):
-            result = _extrapolate(quad, p, threshold, q, interior, grad, grad2, hess)
-            rest = np.isnan(result)
-            result[rest & loaded] = q[rest & loaded]
-            open_ = rest & ~loaded
-            beside = open_[i] & loaded[k]
-            neighbour = np.full(n, 1.0)
-            np.maximum.at(neighbour, i[beside], result[k[beside]])
-            result[open_] = -neighbour[open_]
-            out[f, :, m] = result
+        rim, _, pair = ring.between(loaded, ~loaded)
+        interior = loaded.copy()
+        interior.reshape(-1)[rim[edge[pair]]] = False  # an edge neighbour unloaded
+        bound = (quad.faces_per_node * np.maximum(p, 0.0)) ** 2 - threshold**2
+        for m, fit in enumerate(_fits(ring, two_ring, q, interior)):
+            grad, grad2, hess = (a.reshape(q.shape + (-1,)) for a in fit)
+            args = (q, loaded, interior, bound, grad, grad2, hess, out[lo : lo + block, :, m])
+            _extrapolate(ring.start, ring.k, ring.offset, *args)
     return out
 
 
-def _extrapolate(
-    quad: SurfaceQuadrature, p: np.ndarray, threshold: float, q: np.ndarray,
-    interior: np.ndarray, grad: np.ndarray, grad2: np.ndarray, hess: np.ndarray,
-) -> np.ndarray:  # fmt: skip
-    """q (N,) at the interior nodes and the two rings around them by :func:`rim_field`'s
-    rule from the interior's fits (``grad`` (N, 2); ``grad2`` (N, 2) and ``hess`` (N, 3) as
-    (h11, h12, h22)), NaN elsewhere."""
-    i, k, offset, _ = quad.node_pairs()
-    reached = interior.copy()
-    grad, grad2, hess = grad.copy(), grad2.copy(), hess.copy()
-    result = np.where(reached, q, np.nan)
-    for _ in range(2):
-        step = np.flatnonzero(reached[i] & ~reached[k])
-        if not step.size:
-            break
-        src, d = i[step], offset[step]
-        linear = result[src] + (grad[src] * d).sum(axis=1)
-        curved = result[src] + (grad2[src] * d).sum(axis=1) + 0.5 * _quadratic_form(hess[src], d)
-        estimate = np.minimum(linear, curved)
-        order = np.lexsort((estimate, k[step]))  # by target node, smallest first
-        first = order[np.r_[True, np.diff(k[step][order]) > 0]]
-        src, target, d = src[first], k[step][first], d[first]
-        bound = (quad.faces_per_node[target] * np.maximum(p[target], 0.0)) ** 2
-        result[target] = np.minimum(estimate[first], bound - threshold**2)
-        grad[target] = grad[src]
-        grad2[target] = grad2[src] + _hessian_times(hess[src], d)
-        hess[target] = hess[src]
-        reached[target] = True
-    return result
+class _Pairs(NamedTuple):
+    """Directed node pairs (i, k) (P,) grouped by i, ``offset`` (P, 2) = x_k - x_i in node
+    i's tangent basis [length], node i's pairs at ``start[i]:start[i + 1]``."""
+
+    i: np.ndarray
+    k: np.ndarray
+    offset: np.ndarray
+    start: np.ndarray
+
+    @classmethod
+    def grouped(cls, i: np.ndarray, k: np.ndarray, offset: np.ndarray, n: int) -> _Pairs:
+        """The pairs of ``n`` nodes, ``i`` sorted."""
+        return cls(i, k, offset, np.searchsorted(i, np.arange(n + 1)))
+
+    def between(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The pairs with a[i] and b[k] in each frame of ``a``, ``b`` (F, N) bool, frame by
+        frame in pair order: i and k as indices into the frames' nodes flattened (F N,),
+        and the pair indices."""
+        n = a.shape[1]
+        nodes = np.flatnonzero(a)
+        own = nodes % n
+        first = self.start[own]
+        count = self.start[own + 1] - first
+        pair = np.arange(count.sum()) + np.repeat(first + count - np.cumsum(count), count)
+        shift = np.repeat(nodes - own, count)  # the index of the frame's node 0
+        i, k = shift + self.i[pair], shift + self.k[pair]
+        keep = b.reshape(-1)[k]
+        return i[keep], k[keep], pair[keep]
+
+
+def _fits(
+    ring: _Pairs, two_ring: _Pairs, q: np.ndarray, interior: np.ndarray
+) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], ...]:
+    """The quadratic and the tangent-plane fits (g, g2, H) of :func:`rim_field` over the
+    ``interior`` nodes (F, N) of q (F, N), at the frames' nodes flattened: (F N, 2),
+    (F N, 2), (F N, 3); only at the interior nodes with a face neighbour outside it, the
+    only ones that :func:`_extrapolate` extrapolates from (0 elsewhere)."""
+    flat = q.reshape(-1)
+    front = np.zeros_like(interior)
+    front.reshape(-1)[ring.between(interior, ~interior)[0]] = True
+    i, k, pair = ring.between(front, interior)
+    dx, dy = ring.offset[pair].T
+    grad = _least_squares_gradient(i, dx, dy, flat[k] - flat[i], q.size)
+    i, k, pair = two_ring.between(front, interior)
+    grad2, hess = _least_squares_quadratic(i, two_ring.offset[pair], flat[k] - flat[i], grad)
+    return (grad, grad2, hess), (grad, grad, np.zeros_like(hess))
 
 
 def _least_squares_gradient(
@@ -181,30 +260,30 @@ def _least_squares_gradient(
     """Per node, the g (2,) minimising sum (dq - g . d)^2 over its pairs (``node``, offsets
     d = (dx, dy), differences dq): (n, 2), the minimum-norm solution where the offsets do
     not span the plane (0 without pairs)."""
-    a = np.bincount(node, dx * dx, minlength=n)
-    b = np.bincount(node, dx * dy, minlength=n)
-    c = np.bincount(node, dy * dy, minlength=n)
-    r = np.stack(
-        [np.bincount(node, dx * dq, minlength=n), np.bincount(node, dy * dq, minlength=n)], 1
-    )
+    sums = [
+        np.bincount(node, w, minlength=n) for w in (dx * dx, dx * dy, dy * dy, dx * dq, dy * dq)
+    ]
+    grad = np.zeros((n, 2))
+    some = np.flatnonzero(sums[0] + sums[2])  # the nodes with a non-zero offset
+    a, b, c, r0, r1 = (s[some] for s in sums)
     det = a * c - b * b
     trace = a + c
     full = det > 1e-12 * trace**2
     with np.errstate(invalid="ignore", divide="ignore"):
-        # the inverse [[c, -b], [-b, a]] / det, or for a rank-1 (or zero) matrix M its
-        # pseudo-inverse M / trace^2
+        # the inverse [[c, -b], [-b, a]] / det, or for a rank-1 matrix M its pseudo-inverse
+        # M / trace^2
         inv = np.where(
             full[:, None, None],
             np.stack([np.stack([c, -b], 1), np.stack([-b, a], 1)], 1) / det[:, None, None],
             np.stack([np.stack([a, b], 1), np.stack([b, c], 1)], 1) / trace[:, None, None] ** 2,
         )
-    inv[trace == 0] = 0.0
-    return np.einsum("nab,nb->na", inv, r)
+    grad[some] = np.einsum("nab,nb->na", inv, np.stack([r0, r1], 1))
+    return grad
 
 
-def _two_ring_pairs(quad: SurfaceQuadrature) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Directed pairs (i, k) of distinct nodes at most two face rings apart, sorted by i, and
-    x_k - x_i (P, 2) in node i's tangent basis (that of :meth:`SurfaceQuadrature.node_pairs`)."""
+def _two_ring_pairs(quad: SurfaceQuadrature) -> _Pairs:
+    """The pairs of distinct nodes at most two face rings apart, in the tangent bases of
+    :meth:`SurfaceQuadrature.node_pairs`."""
     i, k, _, _ = quad.node_pairs()
     n = quad.surface.n_nodes
     ring = sparse.csr_matrix((np.ones(i.size), (i, k)), shape=(n, n))
@@ -212,22 +291,7 @@ def _two_ring_pairs(quad: SurfaceQuadrature) -> tuple[np.ndarray, np.ndarray, np
     keep = np.flatnonzero(two.row != two.col)
     keep = keep[np.argsort(two.row[keep], kind="stable")]  # grouped by i
     i2, k2 = two.row[keep].astype(np.intp), two.col[keep].astype(np.intp)
-    return i2, k2, tangent_offsets(quad.surface, i2, k2)
-
-
-def _quadratic_form(hess: np.ndarray, d: np.ndarray) -> np.ndarray:
-    """d.H.d for H stored as (h11, h12, h22) (P, 3) and offsets d (P, 2)."""
-    return (
-        hess[:, 0] * d[:, 0] ** 2 + 2 * hess[:, 1] * d[:, 0] * d[:, 1] + hess[:, 2] * d[:, 1] ** 2
-    )
-
-
-def _hessian_times(hess: np.ndarray, d: np.ndarray) -> np.ndarray:
-    """H d (P, 2) for H stored as (h11, h12, h22) (P, 3)."""
-    return np.stack(
-        [hess[:, 0] * d[:, 0] + hess[:, 1] * d[:, 1], hess[:, 1] * d[:, 0] + hess[:, 2] * d[:, 1]],
-        1,
-    )
+    return _Pairs.grouped(i2, k2, tangent_offsets(quad.surface, i2, k2), n)
 
 
 def _least_squares_quadratic(
@@ -244,10 +308,11 @@ def _least_squares_quadratic(
     if not nodes.size:
         return grad2, hess
     scale = np.sqrt(np.add.reduceat((d**2).sum(axis=1), start) / count)
-    u, v = (d / np.repeat(scale, count)[:, None]).T
-    monomials = np.stack([u, v, u * u / 2, u * v, v * v / 2], axis=1)  # (P, 5)
-    normal = np.add.reduceat(monomials[:, :, None] * monomials[:, None, :], start)
-    rhs = np.add.reduceat(monomials * dq[:, None], start)
+    u, v = d.T / np.repeat(scale, count)
+    # (5, P): the sums over each node's pairs run along a contiguous axis (the fastest)
+    monomials = np.stack([u, v, u * u / 2, u * v, v * v / 2])
+    normal = np.add.reduceat(monomials[:, None] * monomials, start, axis=2).transpose(2, 0, 1)
+    rhs = np.add.reduceat(monomials * dq, start, axis=1).T
     eig = np.linalg.eigvalsh(normal)
     good = (count >= 5) & (eig[:, 0] > 1e-8 * eig[:, -1])
     solution = np.linalg.solve(normal[good], rhs[good][:, :, None])[:, :, 0]
