@@ -364,3 +364,14 @@ def test_knee_compartments_against_their_dat_pairs():
             area = contact_area(region.surface, history.pressure[:, region.nodes], estimator)
             errors[estimator] = np.median(np.abs(area[touching] / pair.area[touching] - 1))
         assert errors["rim"] == min(errors.values()), (name, errors)
+
+
+def test_rim_field_of_a_cycle_is_that_of_each_frame_alone():
+    # rim_field reconstructs the frames of a block together (the knee's 216 frames go in
+    # several blocks): every frame must get the bits it gets alone
+    frd = sample("knee/knee.frd")
+    history = read(frd, surface=f"{frd.with_suffix('.inp')}:BEARING")
+    quad = SurfaceQuadrature(history.surface)
+    whole = rim_field(quad, history.pressure)
+    for k in range(history.n_frames):
+        assert np.array_equal(rim_field(quad, history.pressure[k : k + 1])[0], whole[k]), k
