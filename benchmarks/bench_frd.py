@@ -26,23 +26,29 @@ For each file (median of N runs, warm: the numba parser compiled or loaded first
   (the compact CONTACT rows) held while the history is built, with those of what the lean
   parse holds until then (node ids, the elements near the contact), against the same arrays.
 
-Medians of 5 on the quiet 2-core VM (load average 0.3-0.4), wall: sks_eight 0.016 s (5.4x
-faster than pyvista-frd-reader, 20x ``cat``); the knee, 19 MB of 216 CONTACT blocks of 900
-rows, 0.062 s (5.0x: on small blocks the per-block work, not the bytes, sets the time); the
-ASCII slab 0.084 s (15.1x, 6.3x ``cat``); the binary slab 0.018 s (13.7x, 4.7x ``cat``;
-frd.parse 0.013 s, 3.5x: the lean parse reads the element blocks twice; the whole-block reader
-measured 0.015-0.016 s and 0.009-0.011 s at load 2.7-3.1).
+Medians of 5, three runs, load average 1.3-2.1 on the 2-core VM (in brackets: the reader
+before the CONTACT text was decoded in the frame kernel, the same three runs alternated with
+these), wall: sks_eight 0.008-0.009 s, 7.1-8.1x faster than pyvista-frd-reader [0.016 s,
+4.5-5.0x]; the knee, 19 MB of 216 CONTACT blocks of 900 rows, 0.032-0.033 s, 9.2-10.0x
+[0.059-0.063 s, 5.1-5.4x]; the ASCII slab 0.045 s, 25-28x, 3.6-3.8x ``cat`` [0.075-0.082 s,
+13-15x]; the binary slab 0.013 s, 18-23x, 3.6-3.7x ``cat``, frd.parse 2.7-2.8x [0.018-0.019
+s, 4.8-5.0x, frd.parse 3.5-4.5x]. Profile (instrumented, load 1.3-1.6), knee: the frame kernel
+9-10 ms (17 ns a row of zeros, about 120 ns a row of values), the rest of the 216 blocks'
+reading and bookkeeping 7-10 ms, the element blocks 5-7 ms (read once, after the scan), the
+surface and history 6-8 ms; the figure eight: kernel 2.2 ms, reading and bookkeeping 2 ms, elements
+1 ms, surface and history 2.5 ms. What stops the binary slab short of 2x ``cat`` (2x is 7-8
+ms): its CONTACT rows are 20 of its 33 MB and must be read (about 60% of ``cat``), the
+kernel's scan of their 720,000 rows takes 2.1-2.4 ms and the element pass 2.2 ms (each about
+0.6x ``cat``), the bearing surface and the history 2-3.5 ms (boundary faces 0.9 ms).
 
-Peak RSS (3 runs each, load average 2.5-3.1 while two ccx solves ran): the binary and the
-ASCII slab 1.3 MB above the warm process (2.0x the 0.66 MB of contact arrays; 3.8 MB, 5.8x,
-and 4.6 MB, 7.0x, when the reader held the whole mesh, read blocks whole and the history's
-value check took np.abs of the whole slip array), sks_eight 0.7 MB (1.6x; was 3.0x). What is
-left is the history's assembly, not the file: the frames (0.26 MB, 0.4x) and the contact
-arrays (1.0x), plus heap fragmentation (the arrays come from the brk heap: the warm process
-has raised malloc's mmap threshold; pieces of 256 kB instead of 64-128 kB cost 0.2-0.9 MB
-more). Timings were noisy then (CPU medians: binary slab wearpost.read 0.020 s, frd.parse
-0.014-0.017 s, about 2-3 ms more than the whole-block reader, which read the element blocks
-once; ASCII slab 0.083 s).
+Peak RSS (3 runs each, the same runs): the binary slab 1.2 MB above the warm process (1.8x the
+0.66 MB of contact arrays; was 1.3 MB, 2.0x), the ASCII slab 1.2 MB (1.9x; was 2.0x), the knee
+4.8-4.9 MB (1.5x of 3.32 MB; was 5.1 MB), sks_eight 0.7 MB (1.6x). The pieces' buffer (256 kB,
+reused) is freed before the element pass; earlier: 3.8 MB, 5.8x, and 4.6 MB, 7.0x, when the
+reader held the whole mesh, read blocks whole and the history's value check took np.abs of
+the whole slip array. What is left is the history's assembly, not the file: the frames (0.26
+MB, 0.4x) and the contact arrays (1.0x), plus heap fragmentation (the arrays come from the brk
+heap: the warm process has raised malloc's mmap threshold).
 """
 
 from __future__ import annotations

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
 
+import numba as nb
 import numpy as np
 
 from wearpost import regions
@@ -74,6 +75,32 @@ def _beyond(values: np.ndarray) -> int:
     return int(bad[0]) if bad.size else -1
 
 
+def _within(values: np.ndarray, low: float, high: float) -> bool:
+    """True if every value is in [low, high] (False for a NaN)."""
+    return not values.size or bool(values.min() >= low and values.max() <= high)
+
+
+def _frames_within(frames: Sequence[ContactFrame]) -> bool:
+    """True if every frame's node ids are in 1..MAX_NODE_ID, its time and values within
+    :data:`LIMIT`, steps do not decrease and times increase within a step (what
+    :func:`check_input` refuses, tested on all frames at once)."""
+    if not frames:
+        return True
+    time = np.array([f.time for f in frames])
+    step = np.array([f.step for f in frames])
+    later = step[1:] == step[:-1]
+    if not (_within(time, -LIMIT, LIMIT) and (np.diff(step) >= 0).all()):
+        return False
+    if not (time[1:][later] > time[:-1][later]).all():
+        return False
+    for name in ("node_ids", "pressure", "slip1", "slip2", "slip", "shear"):
+        parts = [v.ravel() for f in frames if (v := getattr(f, name)) is not None]
+        low, high = (1, MAX_NODE_ID) if name == "node_ids" else (-LIMIT, LIMIT)
+        if parts and not _within(np.concatenate(parts), low, high):
+            return False
+    return True
+
+
 def check_input(
     source: str | PathLike[str],
     node_ids: np.ndarray,
@@ -86,6 +113,9 @@ def check_input(
     of ``surface_ids``) or a frame's time, CPRESS, CSLIP or CSHEAR that is non-finite or
     beyond :data:`LIMIT`, a step number that decreases from frame to frame, and a time that
     does not increase within a step (a repeated or swapped block)."""
+    if _within(node_ids, 1, MAX_NODE_ID) and _within(coordinates, -LIMIT, LIMIT):
+        if _frames_within(frames):
+            return  # every value in range: the checks below would find nothing
     for what, ids in [("node table", node_ids)] + [
         (f"frame {j + 1}", f.node_ids) for j, f in enumerate(frames)
     ]:
@@ -215,25 +245,63 @@ def _frame_arrays(
     slip = np.zeros((k, n, 3))
     shear = np.zeros((k, n)) if all(f.shear is not None for f in frames) else None
     seen = np.zeros(n, dtype=bool)
+    none = np.zeros(0)
     for j, f in enumerate(frames):
-        if j:
-            slip[j] = slip[j - 1]
-        ids = np.asarray(f.node_ids, dtype=np.int64)
-        at = np.searchsorted(surface_ids, ids).clip(max=n - 1)
-        on = surface_ids[at] == ids
-        at = at[on]
-        seen[at] = True
-        pressure[j, at] = f.pressure[on]
-        if glob:
-            slip[j, at] = f.slip[on]
-        else:
-            slip[j, at, 0] = f.slip1[on]
-            slip[j, at, 1] = f.slip2[on]
-        if shear is not None:
-            shear[j, at] = f.shear[on]
+        s = (f.slip[:, 0], f.slip[:, 1], f.slip[:, 2]) if glob else (f.slip1, f.slip2, none)
+        _place(
+            surface_ids, np.asarray(f.node_ids, dtype=np.int64), f.pressure, *s,
+            none if shear is None else f.shear, pressure[j], slip[j], slip[j - 1] if j else slip[j],
+            none if shear is None else shear[j], seen,
+        )  # fmt: skip
     if not seen.any():
         raise WearpostError("no CONTACT row belongs to the chosen surface: wrong node set?", source)
     return pressure, slip, shear
+
+
+@nb.njit(cache=True, nogil=True)
+def _place(
+    surface_ids: np.ndarray,
+    ids: np.ndarray,
+    p: np.ndarray,
+    s1: np.ndarray,
+    s2: np.ndarray,
+    s3: np.ndarray,
+    t: np.ndarray,
+    pressure: np.ndarray,
+    slip: np.ndarray,
+    previous: np.ndarray,
+    shear: np.ndarray,
+    seen: np.ndarray,
+) -> None:
+    """One frame's rows (node ids ``ids``; CPRESS ``p``, slip components ``s1``, ``s2`` and
+    ``s3`` (empty: 0), CSHEAR ``t``) into its (n,) ``pressure``, (n, 3) ``slip`` (first
+    ``previous``, the frame before's) and (n,) ``shear`` (empty: none) on the sorted
+    ``surface_ids``; ``seen`` marks the surface nodes with a row."""
+    slip[:] = previous
+    last = len(surface_ids) - 1
+    if last < 0:
+        return
+    for r in range(ids.size):
+        at = min(np.searchsorted(surface_ids, ids[r]), last)
+        if surface_ids[at] != ids[r]:
+            continue
+        seen[at] = True
+        pressure[at] = p[r]
+        slip[at, 0], slip[at, 1] = s1[r], s2[r]
+        if s3.size:
+            slip[at, 2] = s3[r]
+        if shear.size:
+            shear[at] = t[r]
+
+
+@nb.njit(cache=True, nogil=True)
+def _to_global(slip: np.ndarray, t1: np.ndarray, t2: np.ndarray) -> None:
+    """(k, n, 3) slip (CSLIP1, CSLIP2, 0) to CSLIP1 t1 + CSLIP2 t2 in place ((n, 3) bases)."""
+    for j in range(slip.shape[0]):
+        for i in range(slip.shape[1]):
+            a, b = slip[j, i, 0], slip[j, i, 1]
+            for c in range(3):
+                slip[j, i, c] = a * t1[i, c] + b * t2[i, c]
 
 
 def history_from_frames(
@@ -259,10 +327,8 @@ def history_from_frames(
     surface = _surface(source, node_ids, coordinates, face_set, frames)
     pressure, slip, shear = _frame_arrays(source, surface.node_ids, frames)
     moved = slip.any()
-    if frames[0].slip is None:  # (CSLIP1, CSLIP2) to global vectors, in place a frame at a time
-        t1, t2 = tangent_basis(-surface.normals)
-        for s in slip:
-            s[:] = s[:, :1] * t1 + s[:, 1:2] * t2
+    if frames[0].slip is None:  # (CSLIP1, CSLIP2) to global vectors, in place
+        _to_global(slip, *tangent_basis(-surface.normals))
     if not moved:
         warnings.warn(
             f"{source}: slip is zero in every frame, so every wear depth is zero "

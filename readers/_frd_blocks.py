@@ -22,6 +22,7 @@ Layout (cgx manual, "Result Format", checked against ccx 2.20 runs):
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterator
 
 import numpy as np
@@ -29,6 +30,7 @@ import numpy as np
 from ._contact import ContactFrame
 from ._frd_kernels import (
     ascii_elements,
+    ascii_frame,
     contact_frame,
     element_starts,
 )
@@ -43,6 +45,8 @@ from ._frd_rows import (
     _group,
     _joined,
     _rows,
+    _text_table,
+    _text_values,
     _words,
 )
 
@@ -58,6 +62,24 @@ _NO_ROWS = np.zeros(0, bool)
 class _Whole(Exception):
     """A block that its pieces do not decode as ccx writes it: decoded whole instead, for the
     exact error (or the rarer form it is in)."""
+
+
+def _near(
+    parts: Iterator[dict[str, np.ndarray]],
+    known: Callable[[np.ndarray], np.ndarray],
+    active: Callable[[np.ndarray], np.ndarray],
+) -> tuple[dict[str, list[np.ndarray]], dict[str, int]]:
+    """Of the element groups ``parts`` (name -> connectivity) of one block: the elements of
+    each type with an ``active`` node, and the first node of each type that is not ``known``."""
+    block: dict[str, list[np.ndarray]] = {}
+    stray: dict[str, int] = {}
+    for part in parts:
+        for name, conn in part.items():
+            bad = ~known(conn)
+            if bad.any() and name not in stray:
+                stray[name] = int(conn[bad].flat[0])
+            block.setdefault(name, []).append(conn[active(conn).any(axis=1)])
+    return block, stray
 
 
 def _node_type(fmt: int) -> np.dtype:
@@ -166,69 +188,67 @@ class _Blocks:
         return (*self.extent((n or 0) * per_element, "element", at, False), self.f.tell())
 
     def skim_elements(self, header: bytes, at: int) -> None:
-        """Check the 3C block (decoded in pieces, kept nowhere) and note it in
-        ``element_blocks`` for :meth:`near_elements`."""
+        """Note the 3C block in ``element_blocks`` for :meth:`near_elements`, which decodes and
+        checks it: an ASCII block is only delimited here, a binary one is walked (decoded in
+        pieces, kept nowhere) to find its end."""
         start = self.f.tell()
         extent = self.element_extent(header, at)
-        self.f.seek(start)
-        pieces = True
-        try:
-            for _ in self.element_pieces(header, at, extent):
-                pass
-        except _Whole:
+        if extent is not None:
+            self.f.seek(extent[2])
+        else:
             self.f.seek(start)
-            self.elements(header, at)  # raises the whole block's error, or reads another form
-            pieces = False
-        self.element_blocks.append((header, at, start, pieces, extent))
+            try:
+                for _ in self.element_pieces(header, at, extent):
+                    pass
+            except _Whole:
+                self.f.seek(start)
+                self.elements(header, at)  # raises the whole block's error, or reads another form
+        self.element_blocks.append((header, at, start, extent))
 
     def near_elements(
         self, known: Callable[[np.ndarray], np.ndarray], active: Callable[[np.ndarray], np.ndarray]
     ) -> tuple[dict[str, np.ndarray], dict[str, int]]:
-        """The noted element blocks read again: the elements with a node that is ``active``
+        """The noted element blocks read (again): the elements with a node that is ``active``
         (every type listed, in the order :meth:`elements` gives them block by block), and the
-        first node of each type that is not ``known``."""
+        first node of each type that is not ``known``. A block that its pieces do not decode
+        is decoded whole, for its error or its rarer form."""
         near: dict[str, list[np.ndarray]] = {}
         stray: dict[str, int] = {}
-        for header, at, start, pieces, extent in self.element_blocks:
+        for header, at, start, extent in self.element_blocks:
             self.f.seek(start)
-            if pieces:
-                parts = (_group(*piece) for piece in self.element_pieces(header, at, extent))
-            else:
-                parts = iter([self.elements(header, at)])
-            block: dict[str, list[np.ndarray]] = {}
-            for part in parts:
-                for name, conn in part.items():
-                    bad = ~known(conn)
-                    if bad.any() and name not in stray:
-                        stray[name] = int(conn[bad].flat[0])
-                    block.setdefault(name, []).append(conn[active(conn).any(axis=1)])
+            try:
+                pieces = (_group(*piece) for piece in self.element_pieces(header, at, extent))
+                block, strays = _near(pieces, known, active)
+            except _Whole:
+                self.f.seek(start)
+                try:
+                    block, strays = _near(iter([self.elements(header, at)]), known, active)
+                except (ValueError, IndexError) as err:
+                    raise self.error(f"malformed record at byte {at}: {err}") from None
             for name, _ in _VOLUME_TYPES.values():
                 if name in block:
                     near.setdefault(name, []).extend(block[name])
+                if name in strays:
+                    stray.setdefault(name, strays[name])
         return {name: _joined(c) for name, c in near.items()}, stray
 
     def results(self, header: bytes, at: int, pstep: tuple[int, int] | None) -> ContactFrame | None:
         """A 100C block: a ContactFrame for CONTACT, None (skipped) for any other dataset."""
         time, rows, fmt = float(header[12:24]), _rows(header[24:36]), int(header[73:75])
-        if not np.isfinite(time):
+        if not math.isfinite(time):
             raise ValueError(f"the 100C header's time is {time}")
         head = self.line()
         if not head.startswith(b" -4"):
             raise ValueError("no -4 record after the 100C header")
-        name = head[5:13].strip().decode("ascii", "replace")
-        comps = []
-        for _ in range(int(head[13:18])):
-            comp = self.line()
-            if not comp.startswith(b" -5"):
-                raise ValueError(f"the {name} block has fewer -5 records than it announces")
-            if comp[33:38].strip() != b"1":  # IEXIST = 1: not stored
-                comps.append(comp[5:13].strip().decode("ascii", "replace"))
+        start = at + len(header) + len(head)  # the file offset of the rows
+        name, comps, lines = self.components(head, start)
+        start += len(lines)
         binary = fmt >= 2
         size = 4 if fmt == 2 else 8
         width = 5 if fmt == 0 else 10
         nbytes = rows * (4 + size * len(comps)) if binary else rows * (width + 4 + 12 * len(comps))
         if name == "CONTACT":
-            self.contact_blocks.append((time, pstep[1] if pstep else None, tuple(comps)))
+            self.contact_blocks.append((time, pstep[1] if pstep else None, comps))
         if name != "CONTACT" or self.headers_only:
             if binary:
                 self.skip(nbytes, name, at)
@@ -247,24 +267,24 @@ class _Blocks:
         shear_cols = [comps.index("CSHEAR1"), comps.index("CSHEAR2")] if sheared else [-1, -1]
         cols = np.array([comps.index(c) for c in _NEEDED] + shear_cols)
         fresh = not self.node_lists  # the first CONTACT block: no slip before it
-        start = self.f.tell()
         # the block's pieces compared with the node list before: compacted only if all match,
         # so a block that differs after a piece that matched is read again, compared with none
         for listed in (not fresh and len(self.ids) == rows, False):
             self.f.seek(start)
             parts, bad = [], (-1, -1, 0, 0)  # (row, column, node, count) of non-finite values
             node_list, same, matched = self.ids, listed or fresh, False
-            for r, ids, vals, words in self.contact_pieces(rows, comps, fmt, name, at):
+            for r, k, data in self.contact_pieces(start, rows, comps, fmt, name, at):
+                into = None
                 if fresh:
                     if not r:  # the block checked: its row count is real
                         node_list = np.empty(rows, np.int64)
-                    node_list[r : r + len(ids)] = ids
-                    before_ids, before = node_list[r : r + len(ids)], np.zeros(len(ids), bool)
+                    into = before_ids = node_list[r : r + k]
+                    before = np.zeros(k, bool)
                 elif listed:
-                    before_ids, before = self.ids[r : r + len(ids)], self.moving[r : r + len(ids)]
+                    before_ids, before = self.ids[r : r + k], self.moving[r : r + k]
                 else:
                     before_ids, before = _NO_IDS, _NO_ROWS
-                piece = contact_frame(ids, vals, words, cols, before_ids, before, self.compact)
+                ids, piece = self.contact_piece(data, width, cols, into, before_ids, before)
                 same &= piece[0]
                 matched |= piece[0]
                 row, col = divmod(piece[1], len(comps))
@@ -288,32 +308,89 @@ class _Blocks:
         self.moving = moving
         return ContactFrame(time, pstep[1], pstep[0], kept, p, s1, s2, shear if sheared else None)
 
+    def components(self, head: bytes, here: int) -> tuple[str, tuple[str, ...], bytes]:
+        """The dataset name of a block's -4 record ``head``, the names of the stored
+        components of its -5 records (read here, from file offset ``here``) and those records'
+        bytes: the ones of the block before when its records are the same bytes (read in one
+        call)."""
+        known = self.datasets.get(head)
+        if known is not None:
+            if self.f.read(len(known[2])) == known[2]:
+                return known
+            self.f.seek(here)
+        name = head[5:13].strip().decode("ascii", "replace")
+        comps, lines = [], []
+        for _ in range(int(head[13:18])):
+            comp = self.line()
+            lines.append(comp)
+            if not comp.startswith(b" -5"):
+                raise ValueError(f"the {name} block has fewer -5 records than it announces")
+            if comp[33:38].strip() != b"1":  # IEXIST = 1: not stored
+                comps.append(comp[5:13].strip().decode("ascii", "replace"))
+        self.datasets[head] = name, tuple(comps), b"".join(lines)
+        return self.datasets[head]
+
+    def contact_piece(
+        self,
+        data: np.ndarray | tuple[np.ndarray, np.ndarray, np.ndarray],
+        width: int,
+        cols: np.ndarray,
+        into: np.ndarray | None,
+        before_ids: np.ndarray,
+        before: np.ndarray,
+    ) -> tuple[np.ndarray, tuple]:
+        """The node ids and the :func:`contact_frame` of a piece of :meth:`contact_pieces`
+        (ASCII text decoded in the same call, by :func:`ascii_frame`, unless a row is not in
+        ccx's form); the node ids are written to ``into`` first if given (``before_ids`` may
+        be ``into``)."""
+        if isinstance(data, tuple):
+            ids, vals, words = data
+        else:
+            ids = np.empty(len(data), np.int64) if into is None else into
+            nc = (data.shape[1] - 4 - width) // 12
+            ok, piece = ascii_frame(data, width, nc, cols, ids, before_ids, before, self.compact)
+            if ok:
+                return ids, piece
+            ids, vals = _text_values(data, width)
+            words = _NO_WORDS
+        if into is not None:
+            into[:] = ids
+        return ids, contact_frame(ids, vals, words, cols, before_ids, before, self.compact)
+
     def contact_pieces(
-        self, rows: int, comps: list[str], fmt: int, name: str, at: int
-    ) -> Iterator[tuple[int, np.ndarray, np.ndarray, np.ndarray]]:
-        """(first row, node ids, values, int32 words or _NO_WORDS) of the CONTACT block's rows
-        from the file position, a piece at a time: binary values as views of the bytes read,
-        ASCII rows decoded (in one piece when they are not as the header promises)."""
+        self, start: int, rows: int, comps: tuple[str, ...], fmt: int, name: str, at: int
+    ) -> Iterator[tuple[int, int, np.ndarray | tuple[np.ndarray, np.ndarray, np.ndarray]]]:
+        """(first row, rows, piece) of the CONTACT block's rows from file offset ``start`` (the
+        file position), a piece at a time: a binary piece as (node ids, values, int32 words or
+        _NO_WORDS), views of the bytes read; ASCII rows as their (rows, row bytes) uint8 text,
+        or decoded as a binary piece (in one piece) when they are not as the header promises."""
         nc = len(comps)
+        if fmt == 2:  # int32 id and float32 values: words
+            for r, data in self.binary_rows(rows, 4 * (1 + nc), name, at):
+                words = np.frombuffer(data, "<i4").reshape(-1, 1 + nc)
+                values = np.frombuffer(data, "<f4").reshape(-1, 1 + nc)[:, 1:]
+                yield r, len(words), (words[:, 0], values, words)
+            return
         if fmt >= 2:
-            size = 4 if fmt == 2 else 8
-            dt = np.dtype([("id", "<i4"), ("v", f"<f{size}", nc)])
+            dt = np.dtype([("id", "<i4"), ("v", "<f8", nc)])
             for r, data in self.binary_rows(rows, dt.itemsize, name, at):
-                rec, words = np.frombuffer(data, dt), _NO_WORDS
-                if size == 4:
-                    words = np.frombuffer(data, "<i4").reshape(len(rec), 1 + nc)
-                yield r, rec["id"], rec["v"], words
+                rec = np.frombuffer(data, dt)
+                yield r, len(rec), (rec["id"], rec["v"], _NO_WORDS)
             return
         width = 5 if fmt == 0 else 10
-        start, nbytes = self.f.tell(), rows * (width + 4 + 12 * nc)
+        nbytes = rows * (width + 4 + 12 * nc)
+        text = self.ended(start, nbytes)
+        if text is not None:  # one piece, read with its end line
+            yield 0, rows, _text_table(text, width + 4 + 12 * nc)
+            return
         if self.promised(nbytes):
             end = self.f.tell()
-            for r, ids, vals in self.text_rows(start, rows, width, nc):
-                yield r, ids, vals, _NO_WORDS
+            for r, text in self.text_pieces(start, rows, width + 4 + 12 * nc):
+                yield r, len(text), text
             self.f.seek(end)
             return
         self.f.seek(start)  # not as promised: searched for its end
         ids, vals = _ascii_rows(self.ascii_body(nbytes, True, name, at, False), width, nc)
         if len(ids) != rows:
             raise ValueError(f"{len(ids)} CONTACT rows, the header says {rows}")
-        yield 0, ids, vals, _NO_WORDS
+        yield 0, len(ids), (ids, vals, _NO_WORDS)

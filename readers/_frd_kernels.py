@@ -1,13 +1,15 @@
 """The numba kernels of the .frd reader: ASCII data rows and element blocks, the binary element
 walk, the connectivity gather, node id lookups, and a CONTACT block's rows to a frame's arrays
-(node list check, non-finite check, rows to keep, float64 columns) in one call.
+(node list check, non-finite check, rows to keep, float64 columns) in one call, ASCII text
+decoded in the same call.
 
 An ASCII row is `` -1``, a right-aligned node id of ``width`` digits (I5 or I10) and E12.5
 values, then a newline. A value in ccx's own form, sign (blank or ``-``), ``d.ddddd``, ``E``, a
 signed two-digit exponent, is decoded here as the six-digit integer mantissa m times 10**k with
 k = exponent - 5: m and 10**|k| (|k| <= 22) are exact doubles, so one multiplication or
 division rounds once and gives the same double as Python's ``float()`` of the text (Clinger's
-fast path). A row of zeros only is compared with their text instead. Any other row, an
+fast path). A row of zeros only is compared with their text instead, as 8-byte words; an I10
+id is decoded 8 digits at once. Any other row, an
 exponent outside that range, or text that is not a number is left to the caller, which
 decodes it with numpy (and reports what is malformed).
 
@@ -25,10 +27,13 @@ import numpy as np
 #: 10**k for 0 <= k <= 22, every one an exact double
 _POW10 = np.array([10.0**k for k in range(23)])
 _SPACE, _MINUS, _PLUS, _DOT, _ZERO, _E = 32, 45, 43, 46, 48, 69
+_U64 = np.uint64
 #: the bytes of ccx's CONTACT rows: -1, I10 id, six E12.5 values, newline
 _CONTACT_ROW = 3 + 10 + 6 * 12 + 1
 #: zeros as ccx writes them, six of them
 _ZERO_TEXT = np.frombuffer(b" 0.00000E+00" * 6, np.uint8).copy()
+#: the same text as 9 little-endian words
+_ZERO_WORDS = np.frombuffer(_ZERO_TEXT, "<u8").astype(np.uint64)
 
 
 @nb.njit(cache=True, nogil=True)
@@ -64,11 +69,15 @@ def _marks(row: np.ndarray, width: int) -> bool:
 def _zeros(row: np.ndarray, width: int) -> bool:
     """True if every value of the data row ``row`` is `` 0.00000E+00`` (most rows of a
     CONTACT block: compared with that text, not decoded)."""
+    if width == 10 and row.size == _CONTACT_ROW:  # as 9 little-endian words of 8 bytes
+        words = _U64(0)
+        for j in range(9):
+            w = _U64(0)
+            for k in range(8):
+                w |= _U64(row[13 + 8 * j + k]) << _U64(8 * k)
+            words |= w ^ _ZERO_WORDS[j]
+        return words == _U64(0)
     diff = 0
-    if width == 10 and row.size == _CONTACT_ROW:  # constant bounds: the compiler vectorizes
-        for k in range(72):
-            diff |= row[13 + k] ^ _ZERO_TEXT[k]
-        return diff == 0
     for c in range(3 + width, row.size - 1, 12):
         for k in range(12):
             diff |= row[c + k] ^ _ZERO_TEXT[k]
@@ -101,15 +110,27 @@ def _values(row: np.ndarray, width: int, out: np.ndarray) -> bool:
 
 @nb.njit(cache=True, nogil=True)
 def _id10(row: np.ndarray) -> int:
-    """:func:`_field` of an I10 id at column 3, branch-free over its constant 10 bytes."""
-    value, seen, bad = 0, False, False
-    for k in range(3, 13):
-        d = _digit(row, k)
-        digit = d <= 9
-        bad |= (not digit) & (seen | (row[k] != _SPACE))
-        seen |= digit
-        value = value * 10 + d if digit else value
-    return -1 if bad else value
+    """:func:`_field` of an I10 id at column 3: its last 8 bytes as one little-endian word
+    decoded at once (spaces taken as zeros, then digit pairs, quads and octets combined by
+    three multiplications), the first 2 bytes one by one; -1 unless every byte is a digit or a
+    leading space."""
+    w = _U64(0)
+    for k in range(8):
+        w |= _U64(row[5 + k]) << _U64(8 * k)
+    space = ((~w & _U64(0x1010101010101010)) >> _U64(4)) * _U64(0xFF)  # bytes with bit 4 clear
+    bad = ((w ^ _U64(0x2020202020202020)) & space) != _U64(0)  # ... that are not spaces
+    bad |= (space & (space + _U64(1))) != _U64(0)  # a space after a digit
+    v = (w | _U64(0x1010101010101010)) - _U64(0x3030303030303030)  # spaces to '0', digits
+    bad |= (((v + _U64(0x7676767676767676)) | v) & _U64(0x8080808080808080)) != _U64(0)
+    v = ((v * _U64(10)) + (v >> _U64(8))) & _U64(0x00FF00FF00FF00FF)
+    v = ((v * _U64(100)) + (v >> _U64(16))) & _U64(0x0000FFFF0000FFFF)
+    v = ((v * _U64(10000)) + (v >> _U64(32))) & _U64(0x00000000FFFFFFFF)
+    d0, d1 = _digit(row, 3), _digit(row, 4)
+    blank0, blank1 = row[3] == _SPACE, row[4] == _SPACE
+    bad |= ((d0 > 9) & ~blank0) | ((d1 > 9) & ~blank1)
+    bad |= (~blank0 & blank1) | (~blank1 & ((space & _U64(1)) != _U64(0)))
+    high = (0 if blank0 else d0) * 10 + (0 if blank1 else d1)
+    return -1 if bad else high * 100000000 + np.int64(v)
 
 
 @nb.njit(cache=True, nogil=True)
@@ -133,6 +154,18 @@ def parse_rows(
             odd[r] = True
             vals[r, :] = 0.0
     return ids, vals, np.flatnonzero(odd)
+
+
+@nb.njit(cache=True, nogil=True)
+def end_line(text: np.ndarray) -> int:
+    """The index of the first newline followed by `` -3`` (a block's end line) in the uint8
+    ``text``, -1 if there is none: what ``bytes.find`` gives, found a byte at a time (faster on
+    data lines, whose many digits 3 slow the skip search of ``bytes.find``)."""
+    for i in range(text.size - 3):
+        if text[i] == 10 and text[i + 1] == _SPACE and text[i + 2] == _MINUS:
+            if text[i + 3] == _ZERO + 3:
+                return i
+    return -1
 
 
 @nb.njit(cache=True, nogil=True)
@@ -254,7 +287,6 @@ def contact_frame(
     float32 (a row whose value words are all 0 holds +0.0 only and is not decoded), else (0, 0).
     """
     n, nc = vals.shape
-    p, s1, s2, t1, t2 = cols[0], cols[1], cols[2], cols[3], cols[4]
     same = before_ids.size == n
     prior = before.size == n  # ``before`` may be of this node list
     if words.shape[0] == n:  # one pass over the words: the node list and the nonzero rows
@@ -264,8 +296,12 @@ def contact_frame(
             if same and words[r, 0] != before_ids[r]:
                 same = False
             bits = 0
-            for c in range(1, nc + 1):
-                bits |= words[r, c]
+            if nc == 6:  # ccx's CONTACT rows: constant bounds, unrolled
+                for c in range(1, 7):
+                    bits |= words[r, c]
+            else:
+                for c in range(1, nc + 1):
+                    bits |= words[r, c]
             if bits != 0 or (prior and before[r]):
                 rows[m] = r
                 m += 1
@@ -275,6 +311,66 @@ def contact_frame(
             if ids[r] != before_ids[r]:
                 same = False
                 break
+    return _frame(ids, vals, cols, rows, m, same, before, compact)
+
+
+@nb.njit(cache=True, nogil=True)
+def ascii_frame(
+    text: np.ndarray,
+    width: int,
+    nc: int,
+    cols: np.ndarray,
+    ids: np.ndarray,
+    before_ids: np.ndarray,
+    before: np.ndarray,
+    compact: bool,
+) -> tuple:
+    """:func:`contact_frame` of the (n, row bytes) uint8 `` -1`` rows ``text`` of an ASCII
+    CONTACT block, decoded in the same pass: the node ids are written to ``ids`` (n,) first
+    (``before_ids`` may be ``ids`` itself), a row of zeros only is compared with their text
+    and not decoded. Returns False (and an empty frame) if a row is not in ccx's form (the
+    caller decodes the rows with :func:`parse_rows` and numpy instead), else True and the
+    frame."""
+    n = text.shape[0]
+    vals = np.zeros((n, nc), np.float64)
+    rows = np.empty(n, np.int64)  # the rows to decode: those not all zero text, or before
+    same = before_ids.size == n
+    prior = before.size == n
+    m = 0
+    ok = True
+    for r in range(n):
+        row = text[r]
+        node = _id10(row) if width == 10 else _field(row, 3, 3 + width)
+        ids[r] = node
+        zero = _zeros(row, width)
+        if not (_marks(row, width) & (node >= 0) and (zero or _values(row, width, vals[r]))):
+            ok = False
+            break
+        if same and ids[r] != before_ids[r]:
+            same = False
+        if not zero or (prior and before[r]):
+            rows[m] = r
+            m += 1
+    if not ok:
+        return ok, _frame(ids[:0], vals[:0], cols, rows[:0], 0, same, before[:0], compact)
+    return ok, _frame(ids, vals, cols, rows, m, same, before, compact)
+
+
+@nb.njit(cache=True, nogil=True)
+def _frame(
+    ids: np.ndarray,
+    vals: np.ndarray,
+    cols: np.ndarray,
+    rows: np.ndarray,
+    m: int,
+    same: bool,
+    before: np.ndarray,
+    compact: bool,
+) -> tuple:
+    """The frame of :func:`contact_frame` once the first ``m`` of ``rows`` are the rows to
+    decode (every other row holds zeros only and is not ``before``) and ``same`` is known."""
+    n, nc = vals.shape
+    p, s1, s2, t1, t2 = cols[0], cols[1], cols[2], cols[3], cols[4]
     old = compact and same  # ``before`` is of this node list
     first, count, kept = -1, 0, 0
     moving = np.zeros(n, np.bool_)

@@ -9,17 +9,23 @@ The file is streamed record by record. Only the node block (2C), the element blo
 the CONTACT result blocks are decoded (by the numba kernels of _frd_kernels.py); every other
 result block is skipped without tokenizing, by seeking past the size its header promises (an
 ASCII one must have its ``-3`` end line there, else it is searched for). A CONTACT block is
-read once, in pieces (_ROWS bytes of a binary block, _CHUNK of ASCII text: no block is ever
-whole in memory), and becomes a frame in one kernel call a piece: binary values are viewed
-where they were read, not converted (a float32 row of zero words is not even decoded). Each
-block header carries its own format flag (0/1 ASCII short or long, 2 binary float32, 3 binary
-float64 values), so ASCII and binary blocks can be mixed.
+read once, in pieces in one reused buffer (_ROWS bytes of a binary block, _CHUNK of ASCII
+text: no block is ever whole in memory; an ASCII block of one piece is read with its end line
+in one call), and becomes a frame in one kernel call a piece: binary values are viewed where
+they were read, not converted (a float32 row of zero words is not even decoded), ASCII text is
+decoded in the same call (a row of zeros only is compared with their text). Each block header
+carries its own format flag (0/1 ASCII short or long, 2 binary float32, 3 binary float64
+values), so ASCII and binary blocks can be mixed. The per-block work in Python is a few
+records: the -5 records of a block that repeats the one before are compared, not parsed, and
+the file position is asked for only after a block.
 
-What wearpost.read needs is parsed ``lean``: the node and element blocks are decoded in pieces
-and checked, but only the node ids are kept; after the scan the element blocks are read again
-for the elements that touch a node of nonzero contact output, and at the end only the bearing
-surface's coordinates are read (block offsets are known, rows have a fixed size). A block that
-its pieces do not decode as ccx writes it is decoded whole, as before, for the same error.
+What wearpost.read needs is parsed ``lean``: the node block is decoded in pieces and checked,
+but only the node ids are kept (each in 1..MAX_NODE_ID, else refused); an ASCII element block is
+only delimited on the scan (a binary one walked to its end); after the scan the element
+blocks are decoded, checked and kept only for the elements that touch a node of nonzero contact
+output, and at the end only the bearing surface's coordinates are read (block offsets are
+known, rows have a fixed size). A block that its pieces do not decode as ccx writes it is
+decoded whole, as before, for the same error.
 """
 
 from __future__ import annotations
@@ -35,20 +41,22 @@ import numpy as np
 from wearpost.errors import WearpostError
 
 from . import Progress
-from ._contact import ContactFrame, active_node_ids
+from ._contact import MAX_NODE_ID, ContactFrame, active_node_ids
 from ._frd_blocks import _NO_IDS, _NO_ROWS, _Blocks, _node_type, _Whole
 from ._frd_kernels import (
     ascii_elements,
     element_starts,
+    end_line,
 )
 from ._frd_rows import (
     _NODE_COUNTS,
-    _NODES,
     _ascii_rows,
     _count,
     _float64,
     _joined,
     _known,
+    _text_table,
+    _text_values,
     _words,
 )
 
@@ -59,7 +67,9 @@ _CHUNK = 1 << 18
 #: bytes an element block is decoded in at a time
 _PIECE = 1 << 16
 #: bytes of the rows of a binary node or CONTACT block decoded at a time (one reused buffer)
-_ROWS = 1 << 17
+_ROWS = 1 << 18
+#: the end line of a block as ccx writes it
+_END = b" -3\n"
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,10 +107,11 @@ class _Parser(_Blocks):
         self.headers_only, self.compact, self.lean = headers_only, compact, lean
         self.node_blocks: list[tuple[int, int, int]] = []
         self.buffer = bytearray()  # the piece of a binary block being decoded, reused
-        #: (header, byte, offset after the header, decoded in pieces, ASCII extent) of each
-        #: element block
-        self.element_blocks: list[tuple[bytes, int, int, bool, tuple | None]] = []
+        #: (header, byte, offset after the header, ASCII extent) of each element block
+        self.element_blocks: list[tuple[bytes, int, int, tuple | None]] = []
         self.program: dict[str, str] = {}
+        #: -4 record -> (dataset name, stored components, the -5 records' bytes) last read
+        self.datasets: dict[bytes, tuple[str, tuple[str, ...], bytes]] = {}
         self.contact_blocks: list[tuple[float, int | None, tuple[str, ...]]] = []
         self.ids = np.zeros(0, np.int64)  # the node list of the last CONTACT block
         self.moving = np.zeros(0, bool)  # its rows with a nonzero CSLIP
@@ -168,7 +179,7 @@ class _Parser(_Blocks):
                 raise self.error(f"truncated: the {what} block at byte {at} has no -3 end record")
             head = f.tell() - len(chunk)  # file offset of the chunk
             edge = (carry + chunk[:3]).find(b"\n -3")  # an end line whose newline is carried
-            i = edge - len(carry) if edge >= 0 else chunk.find(b"\n -3")
+            i = edge - len(carry) if edge >= 0 else end_line(np.frombuffer(chunk, np.uint8))
             if edge >= 0 or i >= 0:
                 end = head + i + 1  # file offset of the -3 line
                 f.seek(end)
@@ -188,6 +199,23 @@ class _Parser(_Blocks):
         self.f.seek(after)
         return body
 
+    def ended(self, start: int, nbytes: int) -> memoryview | None:
+        """The next ``nbytes`` (at most _CHUNK) from file offset ``start`` (the file position)
+        in the reused buffer, read in one call with the `` -3`` line after them (consumed), if
+        they end a line and that line follows; else None, the file position unchanged
+        (:meth:`promised` decides)."""
+        if nbytes > _CHUNK:
+            return None
+        end = nbytes + len(_END)
+        if len(self.buffer) < end:
+            self.buffer = bytearray(end)
+        view = memoryview(self.buffer)
+        got = self.f.readinto(view[:end])
+        if got == end and view[nbytes:end] == _END and (not nbytes or view[nbytes - 1] == 10):
+            return view[:nbytes]
+        self.f.seek(start)
+        return None
+
     def promised(self, nbytes: int) -> bool:
         """Whether the file has ``nbytes`` more and a -3 line after them (consumed if so)."""
         f = self.f
@@ -204,11 +232,20 @@ class _Parser(_Blocks):
     ) -> Iterator[tuple[int, np.ndarray, np.ndarray]]:
         """(first row, node ids, values) of the ``rows`` data rows of an ASCII block from file
         offset ``start``, decoded _CHUNK bytes at a time (one empty piece if there are none)."""
-        size = 3 + width + 12 * nval + 1  # bytes a row
+        for r, text in self.text_pieces(start, rows, 3 + width + 12 * nval + 1):
+            yield r, *_text_values(text, width)
+
+    def text_pieces(self, start: int, rows: int, size: int) -> Iterator[tuple[int, np.ndarray]]:
+        """(first row, (n, size) uint8 text) of the ``rows`` data rows of ``size`` bytes of an
+        ASCII block from file offset ``start``, _CHUNK bytes at a time in one reused buffer
+        (valid until the next piece; one empty piece if there are none)."""
         step = max(1, _CHUNK // size)
+        if len(self.buffer) < min(step, rows) * size:
+            self.buffer = bytearray(min(step, rows) * size)
         self.f.seek(start)
         for r in range(0, max(rows, 1), step):
-            yield r, *_ascii_rows(self.f.read(min(step, rows - r) * size), width, nval)
+            got = self.f.readinto(memoryview(self.buffer)[: min(step, rows - r) * size])
+            yield r, _text_table(memoryview(self.buffer)[:got], size)
 
     def binary_rows(
         self, rows: int, size: int, what: str, at: int
@@ -277,10 +314,10 @@ class _Parser(_Blocks):
                     raise _Whole
                 f.seek(pos + cut)
             types, words, done = ascii_elements(np.frombuffer(body, np.uint8, cut), width, count)
-            if not done or not set(np.unique(types).tolist()) <= set(_NODES):
+            if not done or (types.size and types.max() >= _NODE_COUNTS.size):
                 raise _Whole
-            nn = _NODE_COUNTS[types]
-            if nn.sum() != len(words):
+            nn = _NODE_COUNTS[types]  # types >= 0: read digits; 0 for a code not in _NODES
+            if nn.sum() != len(words) or not nn.all():
                 raise _Whole
             total += len(types)
             yield types, np.cumsum(nn) - nn, words
@@ -293,8 +330,10 @@ class _Parser(_Blocks):
         parts: dict[str, list[np.ndarray]] = {}
         pstep = None  # (increment, step) of the last 1PSTEP record
         first = True
+        after = None  # the offset after the last record if it was one line, else None
         while True:
-            at = self.f.tell()
+            at = self.f.tell() if after is None else after
+            after = None
             if self.progress is not None:
                 self.progress(at, self.size)
             try:
@@ -313,6 +352,8 @@ class _Parser(_Blocks):
                 if key == b"1U":
                     word, _, value = line[6:].decode("ascii", "replace").partition(" ")
                     self.program.setdefault(word.strip(), value.strip())
+                if key in (b"1C", b"1U", b"1P"):
+                    after = at + len(line)
                 if key in (b"1C", b"1U"):
                     continue
                 if key == b"1P":
@@ -348,6 +389,7 @@ class _Parser(_Blocks):
             if bad.any():
                 lists.append((f"CONTACT row (step {step}, increment {inc})", int(used[bad][0])))
         self.node_lists, self.ids, self.moving = [], _NO_IDS, _NO_ROWS  # before the mesh's pass
+        self.buffer = bytearray()  # the pieces' buffer too
         if self.lean:
             active = active_node_ids(frames)
             active = _known(active[known(active)], node_ids)  # stray ids are refused below
@@ -364,6 +406,11 @@ class _Parser(_Blocks):
         if checks:
             what, node = checks[0]
             raise self.error(f"a {what} refers to node {node}, which is not in the node table")
+        bad = np.flatnonzero((node_ids < 1) | (node_ids > MAX_NODE_ID)) if self.lean else ()
+        if len(bad):  # as check_input refuses it (a lean parse keeps no row of it)
+            raise self.error(
+                f"the node table has node id {int(node_ids[bad[0]])}, outside 1..{MAX_NODE_ID}"
+            )
         coordinates = _joined(xyz) if xyz else np.zeros((0, 3))
         return FrdData(
             node_ids, coordinates, elements, frames, self.program, self.contact_blocks,

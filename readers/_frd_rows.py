@@ -44,12 +44,20 @@ _TO_INP |= {4: np.r_[0:12, 16:20, 12:16], 5: np.r_[0:9, 12:15, 9:12]}
 def _ascii_rows(body: bytes, width: int, nval: int) -> tuple[np.ndarray, np.ndarray]:
     """Node ids (n,) and values (n, nval) of fixed-width `` -1`` rows (ids I<width>, E12.5):
     the numba parser, and numpy for the rows it leaves (any other number form, or malformed)."""
-    row = 3 + width + 12 * nval + 1
+    return _text_values(_text_table(body, 3 + width + 12 * nval + 1), width)
+
+
+def _text_table(body: bytes | memoryview, row: int) -> np.ndarray:
+    """The bytes of fixed-width data rows of ``row`` bytes as an (n, row) uint8 array."""
     n, rest = divmod(len(body), row)
     if rest:
         raise ValueError(f"data rows are not all {row} bytes long")
-    a = np.frombuffer(body, np.uint8).reshape(n, row)
-    ids, vals, odd = parse_rows(a, width, nval)
+    return np.frombuffer(body, np.uint8).reshape(n, row)
+
+
+def _text_values(a: np.ndarray, width: int) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_ascii_rows` of the (n, row bytes) uint8 rows ``a``."""
+    ids, vals, odd = parse_rows(a, width, (a.shape[1] - 4 - width) // 12)
     if odd.size:
         ids[odd], vals[odd] = _text_rows(a[odd], width)
     return ids, vals

@@ -17,7 +17,7 @@ from wearpost.errors import WearpostError
 from wearpost.model import ContactHistory, Units
 
 from . import DECK_SURFACE, Progress, Reader, register, surface_decks
-from ._contact import MAX_NODE_ID, contact_faces, history_from_frames
+from ._contact import contact_faces, history_from_frames
 from ._frd_parser import coordinates, parse
 
 
@@ -39,8 +39,8 @@ def read(
         raise WearpostError("no CONTACT blocks: request them with *CONTACT FILE, CDIS, CSTR", path)
     faces = contact_faces(path, data.elements, frames, surface)
     surface_ids = np.unique(np.concatenate([np.ravel(c) for c in faces.faces.values()]))
-    ids = data.node_ids  # the rows of the surface's nodes, and of the ids check_input refuses
-    rows = np.flatnonzero(np.isin(ids, surface_ids) | (ids < 1) | (ids > MAX_NODE_ID))
+    ids = data.node_ids  # every one in 1..MAX_NODE_ID (the lean parse refuses any other)
+    rows = np.flatnonzero(np.isin(ids, surface_ids))
     xyz = coordinates(path, data, rows)
     ids = ids[rows]
     del data  # the whole node table, before the history is built

@@ -20,7 +20,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from paths import SAMPLES as SAMPLE_OUTPUTS
 from wearpost.readers import _frd_parser, _frd_rows, frd, reader_for
-from wearpost.readers._frd_kernels import ascii_elements, contact_frame, parse_rows
+from wearpost.readers._contact import MAX_NODE_ID
+from wearpost.readers._frd_kernels import (
+    ascii_elements,
+    ascii_frame,
+    contact_frame,
+    end_line,
+    parse_rows,
+)
 
 from wearpost.errors import WearpostError
 
@@ -594,6 +601,82 @@ def test_row_parser_gives_python_float_of_e125_text(width, node, fields):
     assert ids.tolist() == [node, node]
     want = np.array([float(f) for f in fields])
     np.testing.assert_array_equal(vals.view(np.uint64), np.tile(want.view(np.uint64), (2, 1)))
+
+
+@settings(derandomize=True, max_examples=400, deadline=None)
+@given(st.text(" 0123456789-+.(!", min_size=10, max_size=10), st.booleans())
+def test_i10_id_field_is_int_of_its_text_or_left_to_numpy(field, zeros):
+    """An I10 id field decoded at once (a word of 8 bytes and 2 bytes): ``int()`` of its text
+    when it is blanks then digits, else the row is left to numpy (not decoded)."""
+    values = " 0.00000E+00" if zeros else " 1.50000E-01"
+    row = np.frombuffer(f" -1{field}{values}\n".encode(), np.uint8).reshape(1, -1)
+    ids, vals, odd = parse_rows(row, 10, 1)
+    digits = field.lstrip(" ")
+    if digits and digits.isdigit():
+        assert (ids[0], odd.size, vals[0, 0]) == (int(digits), 0, float(values))
+    else:
+        assert odd.tolist() == [0]
+
+
+@pytest.mark.parametrize("name", ASCII_SAMPLES)
+def test_ascii_frame_equals_decoded_rows_then_contact_frame(name):
+    """The CONTACT rows of a real ccx file to a frame in one call (ASCII text decoded as it is
+    compacted) give what the rows decoded first, then :func:`contact_frame`, give, bit for
+    bit: a first block, one of the node list before (compact or not), and one of another; a
+    piece with a row the numba parser leaves to numpy is left to the caller whole."""
+    runs = [rows for rows, nval in data_row_runs((SAMPLE_OUTPUTS / name).read_bytes()) if nval == 6]
+    if not runs:
+        pytest.skip("no rows of six values")
+    cols = np.array([3, 1, 2, 4, 5])  # COPEN CSLIP1 CSLIP2 CPRESS CSHEAR1 CSHEAR2
+    for text in (run[i : i + 700] for run in runs for i in range(0, len(run), 700)):
+        ids, vals = _frd_rows._ascii_rows(text.tobytes(), 10, 6)
+        moving = (vals[:, 1] != 0) | (vals[:, 2] != 0)
+        before = np.roll(moving, 1)  # rows that slid in the block before
+        for before_ids, prior, compact in [
+            (ids, np.zeros(len(ids), bool), True), (ids, before, True), (ids, before, False),
+            (ids + 1, before, True), (ids[:0], before[:0], True),
+        ]:  # fmt: skip
+            want = contact_frame(
+                ids, vals, np.zeros((0, 0), np.int32), cols, before_ids, prior, compact
+            )
+            got_ids = np.empty(len(text), np.int64)
+            ok, got = ascii_frame(text, 10, 6, cols, got_ids, before_ids, prior, compact)
+            assert ok == (not parse_rows(text, 10, 6)[2].size)  # no row left to numpy
+            if not ok:
+                continue
+            np.testing.assert_array_equal(got_ids, ids)
+            assert got[:3] == want[:3]
+            for a, b in zip(got[3:], want[3:], strict=True):
+                assert a.dtype == b.dtype and a.tobytes() == b.tobytes()
+    bad = text.copy()
+    bad[len(bad) // 2, 20] = ord("x")  # a value that is not a number: left to the caller
+    assert not ascii_frame(bad, 10, 6, cols, np.empty(len(bad), np.int64), ids, before, True)[0]
+
+
+def test_node_id_outside_int32_is_refused_by_the_lean_parse(tmp_path):
+    """A node beyond int32 added to the node table (an I10 field holds up to 9,999,999,999;
+    no element or CONTACT row refers to it): wearpost.read refuses it in one line naming the
+    file, as the history's check words it."""
+    src = SAMPLE_OUTPUTS / "retouch" / "retouch.frd"
+    data = src.read_bytes()
+    head = data.index(b"\n    2C") + 1
+    n = header_count(data, b"2C")
+    end = data.index(b"\n -3", head) + 1  # the node block's end line
+    row = f" -1{MAX_NODE_ID + 1:10d}{0.0:12.5E}{0.0:12.5E}{0.0:12.5E}\n".encode()
+    path = tmp_path / "beyond.frd"
+    count = data[head : head + 36].replace(f"{n:12d}".encode(), f"{n + 1:12d}".encode())
+    path.write_bytes(data[:head] + count + data[head + 36 : end] + row + data[end:])
+    assert len(frd.parse(path).node_ids) == n + 1  # a whole parse keeps it
+    with pytest.raises(WearpostError, match=rf"node id {MAX_NODE_ID + 1}, outside 1\.\.") as info:
+        frd.read(path)
+    assert str(info.value).startswith(f"{path}: ") and "\n" not in str(info.value)
+
+
+@settings(derandomize=True, max_examples=300, deadline=None)
+@given(st.binary(max_size=40).map(lambda b: bytes(b"\n -3x"[c % 5] for c in b)))
+def test_end_line_search_is_bytes_find(text):
+    """The numba search for a block's end line finds what ``bytes.find`` finds."""
+    assert end_line(np.frombuffer(text, np.uint8)) == text.find(b"\n -3")
 
 
 def test_row_parser_leaves_malformed_rows_to_numpy_and_its_error():
