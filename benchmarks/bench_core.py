@@ -8,15 +8,22 @@ each a median over several runs in this one call.
   ``analyze`` gives it and without; against the plain-numpy reference of tests/reference.py on
   the same history, and against the 2e8/s target.
 - ``wearpost run`` of the small sample (basis) and of the largest one, as subprocesses: warm
-  (the numba cache filled) against 0.5 s, cold (NUMBA_CACHE_DIR an empty folder) against 3 s;
-  the floor is a process that only loads one cached kernel (Python, numpy, numba and numba's
-  first cache load, the same in every run), printed step by step.
+  (the numba cache filled) against 0.5 s, in this environment and with Python's bytecode
+  cached as an install has it (PYTHONDONTWRITEBYTECODE=1 makes an editable install compile
+  wearpost's 50 modules from source in every process, 0.1 s); cold (NUMBA_CACHE_DIR an
+  empty folder) against 3 s.
+- a warm run step by step, timed inside one process (bytecode cached): Python's start,
+  numpy, numba, the scipy.linalg that numba's first cache load imports (its BLAS check), a
+  first and a second one-line cached kernel (numba's own floor, and what a further kernel
+  adds), the imports of wearpost.cli and of pyvista (the .vtu writer), the rest of the run,
+  Python's finalizing after it; how many cached kernels it loads.
 - where a warm run's time goes: ``python -X importtime`` of it, the modules that take longest.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import statistics
 import subprocess
@@ -40,14 +47,40 @@ TILE_NODES = 100_000
 KERNEL_TARGET = 2e8  # node-increments/s on 2 cores
 WARM_TARGET, COLD_TARGET = 0.5, 3.0  # s
 SMALL = ROOT / "sample_outputs" / "basis" / "basis.frd"
-#: the steps to the floor of any run: a process that loads one cached kernel and stops
+#: a module of two one-line cached kernels: numba's own floor, before any of wearpost's code
+TINY = """import numba
+
+
+@numba.njit(cache=True)
+def f(x):
+    return x + 1.0
+
+
+@numba.njit(cache=True)
+def g(x):
+    return x + 2.0
+"""
+#: the steps of a warm run, timed one after the other in one process (its caches filled):
+#: numba's own floor (numpy, numba, the scipy.linalg its first cache load imports for its BLAS
+#: check, that first load of a one-line kernel, a second one), wearpost's imports, the rest
 FLOOR = {
-    "python -c pass": "pass",
-    "+ import numba": "import numba",
-    "+ import wearpost.kernel": "import wearpost.kernel",
-    "+ its first cached kernel (the floor)": "import numpy, wearpost.kernel as k; "
-    "k.orientation_frame(numpy.eye(3), (1.0, 1.0, 1.0))",
+    "import numpy": "import numpy",
+    "import numba": "import numba, tiny",
+    "import scipy.linalg (numba's BLAS check)": "import scipy.linalg",
+    "a first cached kernel (numba's registries)": "tiny.f(1.0)",
+    "a second cached kernel": "tiny.g(1.0)",
+    "import wearpost.cli": "import wearpost.cli",
+    "import pyvista (the .vtu writer)": "import pyvista",
 }
+#: runs each code of the JSON list argv[1]; its last stderr line: [[wall, CPU] [s], ...]
+TIMER = """import json, sys, time
+times = []
+for code in json.loads(sys.argv[1]):
+    t, c = time.perf_counter(), time.process_time()
+    exec(code)
+    times.append((time.perf_counter() - t, time.process_time() - c))
+print(json.dumps(times), file=sys.stderr)
+"""
 
 
 def median_times(fn, runs: int) -> tuple[float, float]:
@@ -61,13 +94,17 @@ def median_times(fn, runs: int) -> tuple[float, float]:
     return statistics.median(wall), statistics.median(cpu)
 
 
-def timed_process(args: list[str], env: dict | None = None) -> tuple[float, str]:
-    """Wall time [s] and stderr of one subprocess, which must succeed."""
+def timed_process(args: list[str], env: dict | None = None) -> tuple[float, str, float]:
+    """Wall time [s], stderr and CPU time (user + system) [s] of one subprocess, which must
+    succeed."""
+    before = os.times()
     t = time.perf_counter()
     proc = subprocess.run(args, env=env, capture_output=True, text=True)
     if proc.returncode != 0:
         sys.exit(f"{' '.join(args)} failed (exit {proc.returncode}):\n{proc.stderr}")
-    return time.perf_counter() - t, proc.stderr
+    wall, after = time.perf_counter() - t, os.times()
+    cpu = after.children_user - before.children_user
+    return wall, proc.stderr, cpu + after.children_system - before.children_system
 
 
 def bench_kernel(path: Path, runs: int) -> None:
@@ -101,21 +138,83 @@ def bench_kernel(path: Path, runs: int) -> None:
           f" -> numba is {best / rate_ref:.0f}x the reference")  # fmt: skip
 
 
+def run_kernels(path: Path) -> tuple[int, int]:
+    """The numba functions (and their signatures) a run of ``path`` calls, counted in this
+    process: a warm run loads each from numba's cache."""
+    from numba.core.dispatcher import Dispatcher
+
+    from wearpost.case import run_case
+
+    with tempfile.TemporaryDirectory() as tmp:
+        run_case(path, Path(tmp))
+    used = {
+        id(v): len(v.overloads) for m in list(sys.modules.values()) if m is not None
+        for v in vars(m).values() if isinstance(v, Dispatcher) and v.overloads
+    }  # fmt: skip
+    return len(used), sum(used.values())
+
+
+def bench_floor(runs: int) -> None:
+    """The steps of :data:`FLOOR`, then the rest of a warm run of the small sample, in one
+    process (``runs`` of them, medians; bytecode cached), after Python's start."""
+    with tempfile.TemporaryDirectory() as tmp:
+        (Path(tmp) / "tiny.py").write_text(TINY)
+        env = {**installed(tmp), "PYTHONPATH": tmp}
+        run = ["run", str(SMALL), "-q", "-o", str(Path(tmp) / "out")]
+        rest = f"wearpost.cli.main({run!r}, standalone_mode=False)"
+        args = [sys.executable, "-c", TIMER, json.dumps([*FLOOR.values(), rest])]
+        timed_process(args, env)  # the caches filled
+        start = [timed_process([sys.executable, "-c", "pass"], env) for _ in range(runs)]
+        processes = [timed_process(args, env) for _ in range(runs)]
+    steps = [json.loads(err.splitlines()[-1]) for _, err, _ in processes]
+    print(f"a warm run step by step, in one process (bytecode cached; medians of {runs}):")
+    total = statistics.median(t for t, _, _ in start)
+    print(f"  {'python -c pass':44s} {total:6.3f} s")
+    for i, label in enumerate([*FLOOR, f"the rest of a run of {SMALL.name}"]):
+        t = statistics.median(run[i][0] for run in steps)
+        cpu = statistics.median(run[i][1] for run in steps)
+        total += t
+        print(f"  + {label:42s} {t:6.3f} s  CPU {cpu:6.3f} s  (sum {total:6.3f} s)")
+    ends = [
+        wall - sum(t for t, _ in run) for (wall, _, _), run in zip(processes, steps, strict=True)
+    ]
+    t = statistics.median(ends) - statistics.median(t for t, _, _ in start)
+    print(f"  + {'Python finalizing':42s} {t:6.3f} s")
+    functions, signatures = run_kernels(SMALL)
+    print(f"  (a run of {SMALL.name} loads {signatures} cached kernels of {functions} functions)")
+
+
+def installed(tmp: str) -> dict:
+    """The environment of a run as installed: Python's bytecode cached (in ``tmp``), which
+    PYTHONDONTWRITEBYTECODE=1 prevents (an editable install then compiles every module of
+    wearpost from its source in every process)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    return {**env, "PYTHONPYCACHEPREFIX": str(Path(tmp) / "pyc")}
+
+
 def bench_run(path: Path, runs: int) -> None:
     command = [sys.executable, "-m", "wearpost.cli", "run", str(path), "-q"]
+    warm: dict[str, list] = {"this environment": [], "bytecode cached": []}
     with tempfile.TemporaryDirectory() as tmp:
-        out = ["-o", str(Path(tmp) / "out")]
-        timed_process(command + out)  # fill the numba cache
-        warm = statistics.median(timed_process(command + out)[0] for _ in range(runs))
+        command += ["-o", str(Path(tmp) / "out")]
+        envs = {"this environment": None, "bytecode cached": installed(tmp)}
+        timed_process(command, envs["bytecode cached"])  # fill numba's cache and the bytecode
+        for _ in range(runs):  # interleaved: the same load for both
+            for label, env in envs.items():
+                warm[label].append(timed_process(command, env))
         cold_times, said = [], []
         for i in range(max(1, runs // 2)):
             env = {**os.environ, "NUMBA_CACHE_DIR": str(Path(tmp) / f"numba{i}")}
-            t, err = timed_process(command + out, env)
+            t, err, _ = timed_process(command, env)
             cold_times.append(t)
             said.append(COMPILING in err)
     cold = statistics.median(cold_times)
     print(f"wearpost run {path.name} ({path.stat().st_size / 1e6:.1f} MB):")
-    print(f"  warm (cache filled)     {warm:6.2f} s  {warm / WARM_TARGET:5.2f}x the 0.5 s target")
+    for label, times in warm.items():
+        t = statistics.median(wall for wall, _, _ in times)
+        cpu = statistics.median(c for _, _, c in times)
+        print(f"  warm, {label:18s}{t:6.2f} s  {t / WARM_TARGET:5.2f}x the 0.5 s target; "
+              f"CPU {cpu:.2f} s")  # fmt: skip
     print(f"  cold (empty numba cache){cold:6.2f} s  {cold / COLD_TARGET:5.2f}x the 3 s target; "
           f"said it compiles: {sum(said)}/{len(said)} runs")  # fmt: skip
 
@@ -126,8 +225,8 @@ def warm_run_profile(path: Path) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         args = [sys.executable, "-X", "importtime", "-m", "wearpost.cli", "run", str(path), "-q",
                 "-o", str(Path(tmp) / "out")]  # fmt: skip
-        timed_process(args[:1] + args[3:])  # the cache filled
-        t, err = timed_process(args)
+        timed_process(args[:1] + args[3:], installed(tmp))  # the caches filled
+        t, err, _ = timed_process(args, installed(tmp))
     tops, children = [], []  # -X importtime lists a module after the modules it imports
     for line in err.splitlines():
         if line.startswith("import time:") and "cumulative" not in line:
@@ -155,14 +254,12 @@ def main() -> None:
     print(f"{os.cpu_count()} cores, load average {load} (1, 5, 15 min) at the start")
     largest = max((ROOT / "sample_outputs").rglob("*.frd"), key=lambda p: p.stat().st_size)
     bench_kernel(largest, runs)
-    print("the floor of a warm run (numba's first cache load imports scipy.linalg, registers")
-    print("its implementations, ...):")
-    for label, code in FLOOR.items():
-        t = statistics.median(timed_process([sys.executable, "-c", code])[0] for _ in range(runs))
-        print(f"  {label:38s} {t:6.2f} s")
+    bench_floor(runs)
     for path in (SMALL, largest):
         bench_run(path, runs)
     warm_run_profile(SMALL)
+    load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
+    print(f"load average {load} at the end")
 
 
 if __name__ == "__main__":

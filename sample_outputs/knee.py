@@ -503,7 +503,8 @@ def expected_knee(p=KNEE) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     """``python sample_outputs/knee.py --seat 0.3 -o out/knee_seat.inp``: a knee deck of its
-    own (the shipped ones are regenerate.py's), e.g. for a wear loop."""
+    own (the shipped ones are regenerate.py's), e.g. for a wear loop, or with other
+    increments (``--slide-error 1``: the increment study of sample_outputs/README.md)."""
     ap = argparse.ArgumentParser(description="Write a knee deck (the parameters of KNEE).")
     ap.add_argument(
         "--seat",
@@ -511,11 +512,18 @@ def main(argv: list[str] | None = None) -> int:
         default=None,
         help="press the femur this far down (mm) in a first, displaced step",
     )
+    ap.add_argument(
+        "--slide-error",
+        type=float,
+        default=KNEE["slide_error"],
+        help="cut the cycle's increments to this share of the penetration (see KNEE)",
+    )
     ap.add_argument("--mirror", action="store_true", help="the left knee (medial at +x)")
     ap.add_argument("-o", "--output", type=Path, required=True, help="the deck to write")
     args = ap.parse_args(argv)
     args.output.parent.mkdir(parents=True, exist_ok=True)
-    args.output.write_text(build_knee(args.mirror, dict(KNEE, seat=args.seat)))
+    p = dict(KNEE, seat=args.seat, slide_error=args.slide_error)
+    args.output.write_text(build_knee(args.mirror, p))
     print(f"wrote {args.output}")
     return 0
 

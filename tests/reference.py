@@ -8,7 +8,9 @@ import numpy as np
 
 
 def reference_fields(p, s, normals, ml_axis=(1.0, 0.0, 0.0), end_rule=False, paper=False,
-                     slip_tol=0.0, p_min=0.0, tau=None):  # fmt: skip
+                     slip_tol=0.0, p_min=0.0, tau=None, measure="count", time=None):  # fmt: skip
+    """measure: how eq. 5 sizes an increment (docs/method.md section 3.3): "count" (each is 1,
+    the paper's literal n_i), "time" (its duration, from ``time`` (K,)), "sliding" (d)."""
     p = np.clip(np.asarray(p, float), 0, None)
     s = np.asarray(s, float)
     n_nodes = p.shape[1]
@@ -49,7 +51,10 @@ def reference_fields(p, s, normals, ml_axis=(1.0, 0.0, 0.0), end_rule=False, pap
             dth = np.where(dth >= np.pi / 2, dth - np.pi, dth)
             dth = np.where(dth < -np.pi / 2, dth + np.pi, dth)
         out["thetabar"][i] = tb
-        sigma = np.sqrt(((w * dth) ** 2).sum()) / cnt
+        size = {"count": np.ones(cnt), "sliding": d[ok]}.get(measure)
+        if size is None:
+            size = np.diff(np.asarray(time, float))[ok]
+        sigma = np.sqrt(((w * dth) ** 2 / size).sum() * size.mean()) / cnt
         sigma0 = (lam / cnt) * np.sqrt(cnt * np.pi**2 / 12) / cnt
         out["sigma_star"][i] = sigma / sigma0
         u = np.stack([np.cos(theta), np.sin(theta)], axis=1)

@@ -128,7 +128,8 @@ def test_cli_calibrate_then_run_with_its_preset(tmp_path):
     # the options the fields were made with, the defaults' numbers included
     options = tomllib.loads(wear.read_text())["options"]
     assert options == {"ml_axis": [1.0, 0.0, 0.0], "pressure_rule": "trapezoid",
-                       "orientation": "axial", "slip_tol": 1e-4, "p_min": 0.0}  # fmt: skip
+                       "orientation": "axial", "sigma_measure": "time", "slip_tol": 1e-4,
+                       "p_min": 0.0}  # fmt: skip
     proc = run_cli("calibrate", PLAN, "--json")  # like info --json: printed, no file
     assert proc.returncode == 0, proc.stderr
     fits = json.loads(proc.stdout)["fits"]

@@ -114,6 +114,28 @@ def test_ml_axis_along_normal_is_an_error():
         crossing_fields(*path_history(circle(8)), Z, ml_axis=(0, 0, 1))
 
 
+def test_axis_angles_are_numpys_arctan2_folded_to_half_a_turn():
+    """The kernel's own atan of an increment's direction against numpy's arctan2 folded to
+    [0, pi), to 1 ulp of pi: the axes and the diagonals of each quadrant, signed zeros, the
+    bounds of the atan's reduction, angles a rounding below pi (which fold to 0) and seeded
+    random directions from 1e-150 to 1e150 long."""
+    rng = np.random.default_rng(7)
+    edges = [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0), (-0.0, 1.0), (1.0, -0.0),
+             (-1.0, -0.0), (-0.0, -1.0), (1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0),
+             (1.0, 0.66), (1.0, np.nextafter(0.66, 1)), (1.0, 1 + np.sqrt(2)), (-1.0, 1e-300),
+             (1.0, -1e-300), (-1e-200, 1e-200), (3e-300, -5e-300)]  # fmt: skip
+    scale = 10.0 ** rng.uniform(-150, 150, 20000)
+    u = np.r_[[e[0] for e in edges], rng.normal(size=scale.size) * scale]
+    v = np.r_[[e[1] for e in edges], rng.normal(size=scale.size) * scale]
+    theta = u.copy()
+    kernel._axis_angles(theta, v, len(u))
+    expected = np.arctan2(v, u)
+    expected[expected < 0.0] += np.pi
+    expected[expected >= np.pi] = 0.0
+    np.testing.assert_allclose(theta, expected, rtol=0.0, atol=np.spacing(np.pi))
+    assert ((theta >= 0.0) & (theta < np.pi)).all()
+
+
 @st.composite
 def histories(draw):
     k = draw(st.integers(2, 12))

@@ -129,6 +129,7 @@ def analyze(
         p, s, surface.normals, np.asarray(opts.ml_axis, dtype=float),
         opts.pressure_rule, opts.orientation, opts.slip_tol, opts.p_min,
         None if history.shear is None else cycle.rows(history.shear), history.source or None,
+        opts.sigma_measure, cycle.rows(history.time),
     )  # fmt: skip
     fields["max_pressure"] = np.clip(p[1:], 0.0, None).max(axis=0)
     quad = quadrature.SurfaceQuadrature(surface)

@@ -303,7 +303,7 @@ def calibrate(plan_path: str | PathLike[str], progress=None) -> Calibration:
 
 
 #: the options that change the per-node fields, so the constants hold only with them
-FIELD_OPTIONS = ("ml_axis", "pressure_rule", "orientation", "slip_tol", "p_min")
+FIELD_OPTIONS = ("ml_axis", "pressure_rule", "orientation", "sigma_measure", "slip_tol", "p_min")
 
 
 def preset_toml(calibration: Calibration) -> str:

@@ -25,7 +25,7 @@ from .cli_options import (
 )
 from .contact import AREA_ESTIMATORS
 from .errors import WearpostError
-from .kernel import ORIENTATION_RULES, PRESSURE_RULES
+from .kernel import ORIENTATION_RULES, PRESSURE_RULES, SIGMA_MEASURES
 from .terminal import CompileNotice, byte_progress, print_calibration, print_table, warn
 
 
@@ -114,6 +114,13 @@ def main() -> None:
     field="orientation",
     type=click.Choice(list(ORIENTATION_RULES)),
     help="Dominant orientation: doubled-angle mean or the paper's.",
+)
+@default_option(
+    "--sigma-measure",
+    field="sigma_measure",
+    type=click.Choice(list(SIGMA_MEASURES)),
+    help="Size of an increment in sigma*'s eq. 5: its duration, its sliding, or 1 (the "
+    "paper's count; the same as time for equal increments).",
 )
 @click.option(
     "--slip-tol",

@@ -82,8 +82,8 @@ def build_laws(
 
 #: command-line parameters that override a config's [options] when given (and [input]'s)
 OPTION_PARAMS = (
-    "cycles", "steps", "time_window", "ml_axis", "pressure_rule", "orientation", "slip_tol",
-    "p_min", "area_threshold", "area_estimator",
+    "cycles", "steps", "time_window", "ml_axis", "pressure_rule", "orientation",
+    "sigma_measure", "slip_tol", "p_min", "area_threshold", "area_estimator",
 )  # fmt: skip
 
 

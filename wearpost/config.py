@@ -51,7 +51,7 @@ from .analysis import Options
 from .contact import AREA_ESTIMATORS
 from .cycle import parse_steps, parse_time_window
 from .errors import WearpostError
-from .kernel import ORIENTATION_RULES, PRESSURE_RULES
+from .kernel import ORIENTATION_RULES, PRESSURE_RULES, SIGMA_MEASURES
 from .laws import Law, make_law, preset
 from .readers import Option
 from .readers import options as input_options
@@ -149,6 +149,7 @@ _OPTION_NAMES = tuple(f.name for f in fields(Options))
 _CHOICES = {
     "pressure_rule": PRESSURE_RULES,
     "orientation": ORIENTATION_RULES,
+    "sigma_measure": SIGMA_MEASURES,
     "area_estimator": AREA_ESTIMATORS,
 }
 

@@ -1,8 +1,9 @@
 """Per-node accumulation over the increments of a cycle (docs/method.md sections 2 and 3).
 
-:func:`accumulate` runs two numba passes over plain arrays, in threads over node ranges;
-:func:`crossing_fields` validates and shapes its inputs and names its outputs. Nothing here
-knows about files or wear laws.
+:func:`accumulate`, one numba function, reads a chunk of nodes' history once (then the
+increments that count); :func:`crossing_fields` validates and shapes its inputs, runs the
+chunks in threads, each taking the next chunk when it is done with one, and names the
+outputs. Nothing here knows about files or wear laws.
 """
 
 from __future__ import annotations
@@ -19,20 +20,32 @@ from .threads import over_ranges
 PRESSURE_RULES = {"trapezoid": 0, "end": 1}
 #: dominant orientation: axial (doubled-angle mean) or the paper's plain weighted mean
 ORIENTATION_RULES = {"axial": 0, "paper": 1}
+#: the size of an increment in eq. 5 (docs/method.md section 3.3): its duration, its sliding
+#: distance, or 1 (the paper's literal count)
+SIGMA_MEASURES = {"time": 0, "sliding": 1, "count": 2}
 
 _PI = math.pi
-#: increments a chunk of nodes holds (its buffers: 5 MB): the chunk's increments are swept
-#: frame by frame along the rows of the frame-major (K, N) arrays, 4096 nodes (32 kB of
-#: pressure a row) for 32 increments; runs of 64 nodes took 1.5x longer (the prefetcher)
+#: increments a chunk of nodes holds (a thread's scratch: 4.5 MB): the chunk's increments are
+#: swept frame by frame along the rows of the frame-major (K, N) arrays, 612 nodes (4.9 kB of
+#: pressure a row) for 214 increments; chunks of 64 to 4096 nodes took the same time within
+#: 6 %, runs of 64 nodes for 32 increments 1.5x longer (the prefetcher)
 _CHUNK_INCREMENTS = 2**17
 #: nodes per thread below which one thread does the whole surface
 _THREAD_NODES = 4096
-#: rows of the kernel's scratch sums per node of a chunk
-_LAM, _CNT, _S2, _C2, _WTH, _DIST, _WORK, _AXIAL, _MEAN, _SQ = range(10)
-_ACC_ROWS = 10
+#: columns of the kernel's scratch sums, a row per node of a chunk
+_LAM, _CNT, _S2, _C2, _WTH, _DIST, _WORK, _AXIAL, _MEAN, _SQ, _SIZE = range(11)
+_ACC_ROWS = 11
 #: rows of the kernel's out after the named fields: frictional work, length of the ML axis
 #: projected on the tangent plane (the frame's check)
 _WORK_ROW, _LENGTH_ROW = 8, 9
+#: Cephes' atan: tan(3 pi / 8), the bits of pi / 2 beyond its float64, and the rational's
+#: coefficients (numerator; denominator after its leading 1)
+_TAN_3PI_8 = 2.41421356237309504880
+_MOREBITS = 6.123233995736765886130e-17
+_ATAN_P = (-8.750608600031904122785e-1, -1.615753718733365076637e1, -7.500855792314704667340e1,
+           -1.228866684490136173410e2, -6.485021904942025371773e1)  # fmt: skip
+_ATAN_Q = (2.485846490142306297962e1, 1.650270098316988542046e2, 4.328810604912902668951e2,
+           4.853903996359136964868e2, 1.945506571482613964425e2)  # fmt: skip
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -58,15 +71,56 @@ def _frames(normals, a, f):
         _frame(normals, a, i, f, i)
 
 
+@numba.njit(nogil=True, error_model="numpy")
+def _axis_angles(c1, c2, m):
+    """c1[:m] = the angle in [0, pi) of the axis of each (c1, c2) [rad]: Cephes' atan of
+    |c2| / |c1| (reduced to |t| <= 0.66 about 0, pi/4 or pi/2, then t + t z P(z) / Q(z) with
+    z = t^2), branch-free so that the loop vectorises; within 1 ulp of pi of numpy's arctan2
+    folded to [0, pi), at 5 ns an angle where numpy's took 30."""
+    for q in range(m):
+        u, v = c1[q], c2[q]
+        ax, ay = abs(u), abs(v)
+        big = ay > _TAN_3PI_8 * ax
+        mid = ay > 0.66 * ax
+        num = -ax if big else (ay - ax if mid else ay)
+        den = ay if big else (ay + ax if mid else (ax if ax > 0.0 else 1.0))
+        y0 = 0.5 * _PI if big else (0.25 * _PI if mid else 0.0)
+        more = _MOREBITS if big else (0.5 * _MOREBITS if mid else 0.0)
+        t = num / den
+        z = t * t
+        pz = (((_ATAN_P[0] * z + _ATAN_P[1]) * z + _ATAN_P[2]) * z + _ATAN_P[3]) * z + _ATAN_P[4]
+        qz = (((z + _ATAN_Q[0]) * z + _ATAN_Q[1]) * z + _ATAN_Q[2]) * z + _ATAN_Q[3]
+        qz = qz * z + _ATAN_Q[4]
+        th = y0 + (t + t * z * pz / qz + more)
+        flipped = _PI - th
+        flipped = 0.0 if flipped >= _PI else flipped  # a tiny angle below pi rounds to pi
+        c1[q] = flipped if (u < 0.0) != (v < 0.0) else th  # quadrant II or IV
+
+
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def _sweep(p, s, tau, normal, a, end_rule, slip_tol, p_min, lo, hi, frame, acc, c1, c2, w, node):
-    """Pass 1 over nodes lo..hi-1: frame rows read once each; returns m, the increments that
-    count, whose (c1, c2) components, weight and node (from lo) go to c1, c2, w, node[:m]."""
+def accumulate(
+    p, s, tau, dt, normal, a, end_rule, paper_rule, measure, slip_tol, p_min, lo, hi, out, pmo,
+    frame, acc, c1, c2, w, size, node,
+):  # fmt: skip
+    """The cycle fields of the chunk of nodes lo..hi-1 into out (10, N) and pmo (N, 3): one
+    pass over the chunk's history, frame by frame along the rows of the frame-major arrays,
+    keeps the increments that count (their frame components, weight, size and node) and each
+    node's sums in a row of its own; the axes' angles of the kept increments
+    (:func:`_axis_angles`); a pass over them about each node's mean axis; the fields.
+
+    p (K, N) pressure of the baseline frame and the cycle's frames; s (K, N, 3) accumulated
+    slip; tau (K, N) shear traction, or (0, N) for none; dt (K,) increment durations (dt[0]
+    unused); normal (N, 3) the outward normals; a the unit ML axis of the orientation frame
+    (:func:`_frame`); measure a value of :data:`SIGMA_MEASURES`. Increments are j = 1..K-1.
+    out receives per node: Lambda, n_active, thetabar, sigma, sigma_star, cross_shear, pmo
+    angle (the axial thetabar), sliding distance, frictional work (0 without tau), the
+    frame's projected length; pmo the pmo angle as a global unit vector. Scratch for M >=
+    hi - lo nodes: frame (M, 7), acc (M, 11), c1, c2, w, size and node ((K - 1) M). It
+    releases the GIL: threads run disjoint chunks, each with scratch of its own.
+    """
     k = p.shape[0]
     has_tau = tau.shape[0] == k
-    for r in range(acc.shape[0]):
-        for ii in range(hi - lo):
-            acc[r, ii] = 0.0
+    acc[:] = 0.0
     for ii in range(hi - lo):
         _frame(normal, a, lo + ii, frame, ii)
     m = 0
@@ -91,111 +145,77 @@ def _sweep(p, s, tau, normal, a, end_rule, slip_tol, p_min, lo, hi, frame, acc, 
             u = dx * frame[ii, 0] + dy * frame[ii, 1] + dz * frame[ii, 2]
             v = dx * frame[ii, 3] + dy * frame[ii, 4] + dz * frame[ii, 5]
             wij = phat * d
+            sz = dt[j] if measure == 0 else (d if measure == 1 else 1.0)
             c1[m] = u
             c2[m] = v
             w[m] = wij
+            size[m] = sz
             node[m] = ii
             m += 1
-            acc[_CNT, ii] += 1.0
-            acc[_LAM, ii] += wij
+            acc[ii, _SIZE] += sz
+            acc[ii, _CNT] += 1.0
+            acc[ii, _LAM] += wij
             r = phat / d
-            acc[_S2, ii] += 2.0 * r * u * v
-            acc[_C2, ii] += r * (u * u - v * v)
+            acc[ii, _S2] += 2.0 * r * u * v
+            acc[ii, _C2] += r * (u * u - v * v)
             if phat > p_min:
-                acc[_DIST, ii] += d
+                acc[ii, _DIST] += d
             if has_tau:
                 t1 = abs(tau[j, i])
-                acc[_WORK, ii] += (t1 if end_rule else 0.5 * (abs(tau[j - 1, i]) + t1)) * d
-    return m
-
-
-@numba.njit(cache=True, nogil=True, error_model="numpy")
-def _spread(theta, w, node, m, paper_rule, lo, hi, frame, acc, out, pmo):
-    """Pass 2: theta[:m] = atan2(c2, c1) of pass 1, folded here to [0, pi); the mean axis,
-    the spread about it and the fields of nodes lo..hi-1 into out and pmo."""
-    for q in range(m):
-        th = theta[q]
-        if th < 0.0:
-            th += _PI
-        if th >= _PI:  # a tiny negative angle rounds to pi
-            th = 0.0
-        theta[q] = th
-        acc[_WTH, node[q]] += w[q] * th
+                acc[ii, _WORK] += (t1 if end_rule else 0.5 * (abs(tau[j - 1, i]) + t1)) * d
+    _axis_angles(c1, c2, m)
+    theta = c1
+    if paper_rule:
+        for q in range(m):
+            acc[node[q], _WTH] += w[q] * theta[q]
     for ii in range(hi - lo):
-        lam = acc[_LAM, ii]
-        axial = 0.5 * math.atan2(acc[_S2, ii], acc[_C2, ii])
+        lam = acc[ii, _LAM]
+        axial = 0.5 * math.atan2(acc[ii, _S2], acc[ii, _C2])
         if axial < 0.0:
             axial += _PI
         if axial >= _PI:
             axial = 0.0
-        acc[_AXIAL, ii] = axial
-        acc[_MEAN, ii] = acc[_WTH, ii] / lam if (paper_rule and lam > 0.0) else axial
+        acc[ii, _AXIAL] = axial
+        acc[ii, _MEAN] = acc[ii, _WTH] / lam if (paper_rule and lam > 0.0) else axial
     for q in range(m):
         ii = node[q]
-        dth = theta[q] - acc[_MEAN, ii]
+        dth = theta[q] - acc[ii, _MEAN]
         if not paper_rule:  # wrap to [-pi/2, pi/2): |dth| < pi before
             if dth >= 0.5 * _PI:
                 dth -= _PI
             elif dth < -0.5 * _PI:
                 dth += _PI
-        acc[_SQ, ii] += (w[q] * dth) ** 2
+        acc[ii, _SQ] += (w[q] * dth) ** 2 / size[q]
     for ii in range(hi - lo):
         i = lo + ii
         out[_LENGTH_ROW, i] = frame[ii, 6]
-        cnt = acc[_CNT, ii]
+        cnt = acc[ii, _CNT]
         if cnt == 0.0:  # no increment counts: every field 0, the pmo axis along e1
             for c in range(_LENGTH_ROW):
                 out[c, i] = 0.0
             for c in range(3):
                 pmo[i, c] = frame[ii, c]
             continue
-        lam = acc[_LAM, ii]
-        s2 = acc[_S2, ii]
-        c2 = acc[_C2, ii]
-        axial = acc[_AXIAL, ii]
-        sigma = math.sqrt(acc[_SQ, ii]) / cnt
+        lam = acc[ii, _LAM]
+        s2 = acc[ii, _S2]
+        c2_sum = acc[ii, _C2]
+        axial = acc[ii, _AXIAL]
+        sigma = math.sqrt(acc[ii, _SQ] * (acc[ii, _SIZE] / cnt)) / cnt  # eq. 5, mean size
         sigma0 = lam * _PI / (math.sqrt(12.0) * cnt**1.5)
         out[0, i] = lam
         out[1, i] = cnt
-        out[2, i] = acc[_MEAN, ii]
+        out[2, i] = acc[ii, _MEAN]
         out[3, i] = sigma
         out[4, i] = sigma / sigma0 if sigma0 > 0.0 else 0.0
         # CS >= 0 exactly: rounding of |(s2, c2)| / lam can give -1e-17 for straight sliding
-        cs = 0.5 * (1.0 - math.sqrt(s2 * s2 + c2 * c2) / lam) if lam > 0.0 else 0.0
+        cs = 0.5 * (1.0 - math.sqrt(s2 * s2 + c2_sum * c2_sum) / lam) if lam > 0.0 else 0.0
         out[5, i] = max(cs, 0.0)
         out[6, i] = axial
-        out[7, i] = acc[_DIST, ii]
-        out[_WORK_ROW, i] = acc[_WORK, ii]
+        out[7, i] = acc[ii, _DIST]
+        out[_WORK_ROW, i] = acc[ii, _WORK]
         ca, sa = math.cos(axial), math.sin(axial)
         for c in range(3):
             pmo[i, c] = ca * frame[ii, c] + sa * frame[ii, 3 + c]
-
-
-def accumulate(p, s, tau, normal, a, end_rule, paper_rule, slip_tol, p_min, out, pmo, lo, hi):
-    """The cycle fields of nodes lo..hi-1 into out (10, N) and pmo (N, 3), chunk by chunk:
-    :func:`_sweep`, numpy's vectorised arctan2 of the increments that count, :func:`_spread`.
-
-    p (K, N) pressure of the baseline frame and the cycle's frames; s (K, N, 3) accumulated
-    slip; tau (K, N) shear traction, or (0, N) for none; normal (N, 3) the outward normals;
-    a the unit ML axis of the orientation frame (:func:`_frame`). Increments are j = 1..K-1.
-    out receives per node: Lambda, n_active, thetabar, sigma, sigma_star, cross_shear, pmo
-    angle (the axial thetabar), sliding distance, frictional work (0 without tau), the
-    frame's projected length; pmo the pmo angle as a global unit vector. The history is
-    read once; all of it releases the GIL, so threads run disjoint node ranges.
-    """
-    k = p.shape[0]
-    nodes = max(1, min(hi - lo, _CHUNK_INCREMENTS // (k - 1)))
-    frame = np.empty((nodes, 7))
-    acc = np.empty((_ACC_ROWS, nodes))
-    c1, c2, w, theta = (np.empty((k - 1) * nodes) for _ in range(4))
-    node = np.empty((k - 1) * nodes, dtype=np.int64)
-    for c0 in range(lo, hi, nodes):
-        c9 = min(c0 + nodes, hi)
-        m = _sweep(
-            p, s, tau, normal, a, end_rule, slip_tol, p_min, c0, c9, frame, acc, c1, c2, w, node
-        )
-        np.arctan2(c2[:m], c1[:m], out=theta[:m])
-        _spread(theta, w, node, m, paper_rule, c0, c9, frame, acc, out, pmo)
 
 
 def _unit_axis(ml_axis: np.ndarray) -> np.ndarray:
@@ -207,6 +227,28 @@ def _unit_axis(ml_axis: np.ndarray) -> np.ndarray:
     if norm == 0:
         raise WearpostError(f"the medial-lateral axis {a.tolist()} is the zero vector")
     return a / norm
+
+
+def _durations(time, p: np.ndarray, measure: str, source: str | None) -> np.ndarray:
+    """(K,) increment durations dt[j] = t_j - t_j-1 (dt[0] = 1, unused); all 1 for equal
+    increments (``time`` None); an error where the time measure meets an increment with a
+    node in contact at both ends (p (K, N)) whose time does not grow."""
+    k = p.shape[0]
+    if time is None:
+        return np.ones(k)
+    t = np.asarray(time, dtype=np.float64)
+    if t.shape != (k,):
+        raise WearpostError(f"time {t.shape} does not match the {k} frames of pressure")
+    dt = np.r_[1.0, np.diff(t)]
+    for j in np.flatnonzero(~(dt > 0)) if measure == "time" else ():
+        if ((p[j - 1] > 0) & (p[j] > 0)).any():
+            raise WearpostError(
+                f"the cycle's frame {j} (t = {t[j]:g}) does not come after frame {j - 1} "
+                f"(t = {t[j - 1]:g}), and nodes slide in contact between them: sigma* by "
+                "time needs growing times (--sigma-measure sliding or count does not)",
+                source,
+            )
+    return dt
 
 
 def _check_frame(length: np.ndarray, a: np.ndarray, source: str | None) -> None:
@@ -258,13 +300,17 @@ def crossing_fields(
     p_min: float = 0.0,
     shear: np.ndarray | None = None,
     source: str | None = None,
+    measure: str = "time",
+    time: np.ndarray | None = None,
 ) -> dict[str, np.ndarray]:
     """Per-node cycle fields from a baseline frame plus the cycle's frames.
 
     pressure (K, N) [F/L^2] and slip (K, N, 3) [L] hold row 0 = the baseline state and rows
     1..K-1 = the cycle's frames; normals (N, 3) outward unit normals. ``slip_tol`` [L]: an
     increment that slides no more has no weight; ``p_min`` [F/L^2]: pressure above which
-    sliding counts toward the sliding distance. Returns the arrays named in :data:`FIELDS`
+    sliding counts toward the sliding distance. ``measure`` sizes an increment in eq. 5
+    (:data:`SIGMA_MEASURES`); ``time`` (K,) the frames' times for "time" (None: equal
+    increments). Returns the arrays named in :data:`FIELDS`
     plus ``pmo_direction`` (N, 3), the principal molecular orientation as a global vector,
     and, where ``shear`` (K, N) [F/L^2] is given, ``frictional_work`` [F/L]. ``source``, the
     file the arrays came from, is named in the errors about them.
@@ -273,6 +319,8 @@ def crossing_fields(
         raise WearpostError(f"unknown pressure rule {pressure_rule!r} (trapezoid or end)")
     if orientation not in ORIENTATION_RULES:
         raise WearpostError(f"unknown orientation rule {orientation!r} (axial or paper)")
+    if measure not in SIGMA_MEASURES:
+        raise WearpostError(f"unknown sigma measure {measure!r} ({', '.join(SIGMA_MEASURES)})")
     p = np.ascontiguousarray(pressure, dtype=np.float64)
     s = np.ascontiguousarray(slip, dtype=np.float64)
     nrm = np.ascontiguousarray(normals, dtype=np.float64)
@@ -282,6 +330,7 @@ def crossing_fields(
     if s.shape != (k, n, 3) or nrm.shape != (n, 3):
         raise WearpostError(f"slip {s.shape} / normals {nrm.shape} do not match pressure {p.shape}")
     a = _unit_axis(ml_axis)
+    dt = _durations(time, p, measure, source)
     if shear is None:
         tau = np.zeros((0, n))
     else:
@@ -291,11 +340,23 @@ def crossing_fields(
     out = np.empty((_LENGTH_ROW + 1, n))
     pmo = np.empty((n, 3))
     args = (
-        p, s, tau, nrm, a,
-        PRESSURE_RULES[pressure_rule], ORIENTATION_RULES[orientation],
-        float(slip_tol), float(p_min), out, pmo,
+        p, s, tau, dt, nrm, a,
+        PRESSURE_RULES[pressure_rule], ORIENTATION_RULES[orientation], SIGMA_MEASURES[measure],
+        float(slip_tol), float(p_min),
     )  # fmt: skip
-    over_ranges(lambda lo, hi: accumulate(*args, lo, hi), n, _THREAD_NODES)
+    nodes = max(1, min(n, _CHUNK_INCREMENTS // (k - 1)))
+    chunks = iter(range(0, n, nodes))  # taken one at a time by the threads (next() holds the GIL)
+
+    def work(first: int, last: int) -> None:
+        """One thread (of index ``first``): chunks until none is left, in scratch of its own."""
+        frame, acc = np.empty((nodes, 7)), np.empty((nodes, _ACC_ROWS))
+        c1, c2, w, size = np.empty((4, (k - 1) * nodes))
+        node = np.empty((k - 1) * nodes, dtype=np.int32)
+        for lo in chunks:
+            hi = min(lo + nodes, n)
+            accumulate(*args, lo, hi, out, pmo, frame, acc, c1, c2, w, size, node)
+
+    over_ranges(work, max(1, min(numba.config.NUMBA_NUM_THREADS, n // _THREAD_NODES)))
     _check_frame(out[_LENGTH_ROW], a, source)
     fields = dict(zip(FIELDS, out, strict=False))
     fields["n_active"] = fields["n_active"].astype(np.int64)

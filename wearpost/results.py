@@ -68,6 +68,7 @@ class Options:
     ml_axis: tuple[float, float, float] = (1.0, 0.0, 0.0)
     pressure_rule: str = "trapezoid"
     orientation: str = "axial"
+    sigma_measure: str = "time"  # the size of an increment in eq. 5: time, sliding or count
     slip_tol: float | None = None  # [length]; None: 0.1 micrometre
     p_min: float = 0.0  # [pressure] for the sliding distance under load
     area_threshold: float = 0.0  # [pressure] contact-area threshold
