@@ -118,29 +118,31 @@ def element_faces(etype: str, connectivity: np.ndarray, face: int) -> tuple[str,
     return ftype, conn[:, local]
 
 
-def boundary_faces(elements: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """Faces of the volume mesh that belong to exactly one element, outward, by face type.
-
-    ``elements`` maps CalculiX element types to (E, nodes) node ids. Faces are matched by their
-    sorted corner ids across all element types; types without solid faces are skipped.
-    """
-    types, nodes, keys = [], [], []
+def _all_faces(elements: Mapping[str, np.ndarray]) -> list[tuple[str, np.ndarray]]:
+    """(face type, (M, nodes per face) node ids) of the faces of every solid element, one
+    entry per element type and face type, all elements' S1 first, then S2, ..."""
+    out = []
     for etype, connectivity in elements.items():
         if element_type(etype) is None:
             continue
         conn = np.asarray(connectivity, dtype=np.int64)
         if conn.size == 0:
             continue
-        for ftype, local in _table(etype, conn):
-            face = conn[:, local]
-            corners = np.sort(face[:, : FACE_CORNERS[ftype]], axis=1)
-            if corners.shape[1] == 3:  # pad triangles so that all keys have four entries
-                corners = np.hstack([np.full((len(face), 1), -1, dtype=np.int64), corners])
-            types.append(ftype)
-            nodes.append(face)
-            keys.append(corners)
-    if not keys:
-        return {}
+        table = _table(etype, conn)
+        for ftype in dict.fromkeys(f for f, _ in table):
+            local = np.array([nodes for f, nodes in table if f == ftype])
+            out.append((ftype, conn[:, local].transpose(1, 0, 2).reshape(-1, local.shape[1])))
+    return out
+
+
+def _single(groups: list[tuple[str, np.ndarray]]) -> np.ndarray:
+    """Whether each face of ``groups`` (concatenated) is the only one with its corners."""
+    keys = []
+    for ftype, face in groups:
+        corners = FACE_CORNERS[ftype]
+        key = np.full((len(face), 4), -1, dtype=np.int64)  # triangles padded to four entries
+        key[:, 4 - corners :] = np.sort(face[:, :corners], axis=1)
+        keys.append(key)
     key = np.concatenate(keys)
     order = np.lexsort(key.T[::-1])
     ordered = key[order]
@@ -149,9 +151,17 @@ def boundary_faces(elements: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
     starts = np.flatnonzero(new)
     single = np.zeros(len(key), dtype=bool)
     single[order[starts[:-1][np.diff(starts) == 1]]] = True
+    return single
+
+
+def _boundary(groups: list[tuple[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    """The faces of ``groups`` that belong to one element, by face type."""
+    if not groups:
+        return {}
+    single = _single(groups)
     out: dict[str, list[np.ndarray]] = {}
     at = 0
-    for ftype, face in zip(types, nodes, strict=True):
+    for ftype, face in groups:
         keep = single[at : at + len(face)]
         at += len(face)
         if keep.any():
@@ -159,16 +169,36 @@ def boundary_faces(elements: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
     return {ftype: np.concatenate(parts) for ftype, parts in out.items()}
 
 
+def boundary_faces(elements: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Faces of the volume mesh that belong to exactly one element, outward, by face type.
+
+    ``elements`` maps CalculiX element types to (E, nodes) node ids. Faces are matched by their
+    sorted corner ids across all element types; types without solid faces are skipped.
+    """
+    return _boundary(_all_faces(elements))
+
+
 def boundary_faces_on(
     elements: Mapping[str, np.ndarray], nodes: np.ndarray
 ) -> dict[str, np.ndarray]:
     """The :func:`boundary_faces` of ``elements`` whose nodes all lie in ``nodes`` (node ids),
-    by face type; types with no such face are left out."""
+    by face type; types with no such face are left out.
+
+    Only faces whose corners all lie in ``nodes`` are matched (a face that shares its corners
+    with one of them has them in ``nodes`` too), so a few nodes on a big mesh are cheap."""
+    nodes = np.asarray(nodes)
+    groups = []
+    for ftype, face in _all_faces(elements):
+        near = face[np.isin(face[:, : FACE_CORNERS[ftype]], nodes).all(axis=1)]
+        if len(near):
+            groups.append((ftype, near))
     out = {}
-    for ftype, conn in boundary_faces(elements).items():
-        keep = np.isin(conn, nodes).all(axis=1)
-        if keep.any():
-            out[ftype] = conn[keep]
+    for ftype, face in _boundary(groups).items():
+        mids = face[:, FACE_CORNERS[ftype] :]
+        if mids.size:  # quadratic faces: their mid-edge nodes too
+            face = face[np.isin(mids, nodes).all(axis=1)]
+        if len(face):
+            out[ftype] = face
     return out
 
 

@@ -306,6 +306,29 @@ def test_boundary_faces_on_the_top_nodes_are_the_top_faces(family, quadratic, co
     assert boundary_faces_on(elements, top[:2]) == {}
 
 
+@settings(max_examples=40, deadline=None)
+@given(
+    kind=st.sampled_from(["hex", "tet", "wedge", "mixed"]),
+    quadratic=st.booleans(),
+    data=st.data(),
+)
+def test_boundary_faces_on_is_the_boundary_filtered_by_nodes(kind, quadratic, data):
+    """The corner pre-filter of boundary_faces_on changes nothing: same faces, same order."""
+    families = [[data.draw(st.sampled_from(["hex", "wedge"])) if kind == "mixed" else kind
+                 for _ in range(2)] for _ in range(3)]  # fmt: skip
+    xyz, elements = block((3, 2, 2), (1.0, 1.0, 1.0), families, quadratic)
+    mask = data.draw(st.lists(st.booleans(), min_size=len(xyz), max_size=len(xyz)))
+    nodes = np.flatnonzero(np.array(mask) | (xyz[:, 0] > 2.5))  # the x = 3 wall and more
+    expected = {}
+    for ftype, f in boundary_faces(elements).items():
+        if np.isin(f, nodes).all(axis=1).any():
+            expected[ftype] = f[np.isin(f, nodes).all(axis=1)]
+    got = boundary_faces_on(elements, nodes)
+    assert got.keys() == expected.keys()
+    for ftype, f in expected.items():
+        np.testing.assert_array_equal(got[ftype], f, strict=True)
+
+
 def test_boundary_of_two_separate_elements_and_shared_faces():
     conn = np.array([[1, 2, 3, 4, 5, 6, 7, 8], [5, 6, 7, 8, 9, 10, 11, 12]])  # stacked in z
     faces = boundary_faces({"C3D8": conn})["quad"]

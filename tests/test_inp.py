@@ -11,7 +11,15 @@ import numpy as np
 import pytest
 from paths import SAMPLES, SHARED
 from wearpost.readers.faces import boundary_faces, element_faces
-from wearpost.readers.inp import blocks, read_deck, split_surface, surface_faces
+from wearpost.readers.inp import (
+    _node_rows,
+    _numbers,
+    blocks,
+    node_lines,
+    read_deck,
+    split_surface,
+    surface_faces,
+)
 
 from wearpost.errors import WearpostError
 from wearpost.model import FACE_CORNERS, face_area_vectors
@@ -299,6 +307,81 @@ def test_blocks_tokenizer(tmp_path):
     assert step.keyword == "STEP" and step.params == {"NLGEOM": ""}
 
 
+def decimal_texts(rng: np.random.Generator, count: int) -> list[str]:
+    """Decimal numbers as decks write them: signs, leading and trailing zeros, a point
+    anywhere or none, E/e exponents, up to 19 digits."""
+    texts = []
+    for _ in range(count):
+        digits = "".join(rng.choice(list("0123456789"), size=rng.integers(1, 20)))
+        point = rng.integers(0, len(digits) + 2)
+        text = digits if point > len(digits) else digits[:point] + "." + digits[point:]
+        if rng.random() < 0.4:
+            text += rng.choice(["E", "e"]) + rng.choice(["", "+", "-"]) + str(rng.integers(0, 40))
+        texts.append(rng.choice(["", "-", "+"]) + text)
+    return texts
+
+
+def test_node_rows_give_the_doubles_of_float():
+    """Every coordinate numpy's parser reads is float() of its text, bit for bit."""
+    texts = decimal_texts(np.random.default_rng(12), 20000)
+    lines = "".join(f"{i + 1}, {x}, 0, -0\n" for i, x in enumerate(texts))
+    ids, xyz = _node_rows(lines)
+    assert ids.tolist() == list(range(1, len(texts) + 1))
+    want = np.array([float(text) for text in texts])
+    assert xyz[:, 0].tobytes() == want.tobytes()
+    assert np.signbit(xyz[:, 2]).all() and (xyz[:, 1] == 0).all()
+
+
+@pytest.mark.parametrize(
+    "text",
+    ["1, 2, 3", "1, 2, 3, 4,", "1, 2 3, 4, 5", "1,, 2, 3", "1x, 2, 3, 4", "1.5, 2, 3, 4",
+     "1, inf, 0, 0", "1, 1_0, 0, 0", "1, 2\u00e9, 0, 0", "1, 2, 3, 4"],
+)  # fmt: skip
+def test_node_rows_leave_other_text_to_the_fallback(text):
+    assert (_node_rows(text + "\n") is None) == (text != "1, 2, 3, 4")
+
+
+def test_numbers_read_integers_or_leave_them_to_the_fallback():
+    assert _numbers(" 1,2\t,+3,-4, 5 ", np.int64).tolist() == [1, 2, 3, -4, 5]
+    for bad in ["1.0", "2e3", "1_0", "x", "9" * 19, "-"]:
+        assert _numbers(f"1, {bad}, 2", np.int64) is None, bad
+
+
+def test_odd_layouts_read_as_the_plain_deck(tmp_path):
+    """CRLF, tabs, blank and comment lines inside the data, trailing commas, missing and extra
+    fields, an *INCLUDE in mid-block and numbers beyond the kernels' fast path (read line by
+    line) give the deck that the plain layout gives."""
+    plain = (
+        "*NODE, NSET=ALL\n1, 0, 0, 0\n2, 1, 0, 0\n3, 1, 1, 0\n4, 0, 1, 0\n"
+        "5, 0, 0, 1\n6, 1, 0, 1\n7, 1, 1, 1\n8, 0, 1, 1\n9, 2.5, 0, 0\n"
+        "*ELEMENT, TYPE=C3D8, ELSET=E\n1, 1, 2, 3, 4, 5, 6, 7, 8\n"
+        "*NSET, NSET=TOP\n5, 6, 7, 8\n*SURFACE, NAME=S\nE, S2\n1, S1\n"
+    )
+    (tmp_path / "more.inp").write_text("\t7, 1, 1, 1.\n8,0,1,1\n")
+    odd = (
+        "*NODE, NSET=ALL\r\n1, 0\r\n\r\n2, 1.0E0, 0, 0,\r\n** a comment\r\n"
+        "3, 1, 1, 0, 99\r\n 4 , 0 , 1 , 0\r\n5, 0, 0, 1000000000000000000000E-21\r\n"
+        "6, 1, 0, 1\r\n*INCLUDE, INPUT=more.inp\r\n9, 25000000000000000000000e-22\r\n"
+        "*ELEMENT, TYPE=C3D8, ELSET=E\r\n1, 1, 2, 3, 4,\r\n5, 6, 7, 8\r\n"
+        "*NSET, NSET=TOP\r\n5, 6,\r\n7, 8,\r\n*SURFACE, NAME=S\r\nE, S2\r\n 1 ,S1 \r\n"
+    )
+    (tmp_path / "plain.inp").write_text(plain)
+    (tmp_path / "odd.inp").write_bytes(odd.encode())
+    a, b = read_deck(tmp_path / "plain.inp"), read_deck(tmp_path / "odd.inp")
+    for name in ("node_ids", "coordinates"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), strict=True)
+    for mine, theirs in [(a.elsets, b.elsets), (a.nsets, b.nsets)]:
+        assert list(mine) == list(theirs)
+        for key in mine:
+            np.testing.assert_array_equal(mine[key], theirs[key], strict=True)
+    np.testing.assert_array_equal(a.elements["C3D8"][1], b.elements["C3D8"][1], strict=True)
+    assert a.surfaces == b.surfaces
+    assert node_lines(tmp_path / "odd.inp") == {
+        tmp_path / "odd.inp": {2: 1, 4: 2, 6: 3, 7: 4, 8: 5, 9: 6, 11: 9},
+        tmp_path / "more.inp": {1: 7, 2: 8},
+    }
+
+
 # ---- errors -------------------------------------------------------------------------------
 
 
@@ -367,7 +450,11 @@ def test_shell_elements_are_skipped(tmp_path):
     ("text", "message"),
     [
         ("*INCLUDE, INPUT=missing.inp\n", "no such include file"),
-        ("*NODE\n1, 0, 0, zero\n", r"bad number in the \*NODE block of line 1"),
+        ("*NODE\n1, 0, 0, zero\n", r"bad number in the \*NODE block of line 1, at line 2"),
+        ("*NODE\n1, 0, 0, 0\n,\n", r"\*NODE block of line 1, at line 3: no node id"),
+        ("*NODE\n1, 0, 0, 0\n\n2" + "0" * 20 + "\n", r"\*NODE block .* at line 4: .* out of range"),
+        ("*ELEMENT, TYPE=C3D4\n1, 1, 2,\n3, 4.0\n", r"\*ELEMENT block of line 1, at line 3"),
+        ("*NSET, NSET=N, GENERATE\n1, 9, 0\n", r"\*NSET block of line 1, at line 2"),
         ("*ELEMENT, TYPE=C3D8\n1, 2, 3\n", "3 numbers do not make whole elements"),
         ("*ELEMENT, ELSET=E\n1, 2, 3\n", "without TYPE="),
         ("*ELSET, ELSET=A\nB\n", "includes the undefined set 'B'"),
