@@ -11,7 +11,11 @@ each a median over several runs in this one call.
   (the numba cache filled) against 0.5 s, in this environment and with Python's bytecode
   cached as an install has it (PYTHONDONTWRITEBYTECODE=1 makes an editable install compile
   wearpost's 50 modules from source in every process, 0.1 s); cold (NUMBA_CACHE_DIR an
-  empty folder) against 3 s.
+  empty folder, median of 3, bytecode cached) against 3 s, with what numba compiles in the
+  median cold run: per function its own compile time (the functions it compiles in turn not
+  counted) and signatures (a function compiled twice, say for a literal and an int64
+  argument or a read-only and a writable array, is a cost to cut), numba's own overloads
+  (np.zeros, ...) summed.
 - a warm run step by step, timed inside one process (bytecode cached): Python's start,
   numpy, numba, the scipy.linalg that numba's first cache load imports (its BLAS check), a
   first and a second one-line cached kernel (numba's own floor, and what a further kernel
@@ -80,6 +84,31 @@ for code in json.loads(sys.argv[1]):
     exec(code)
     times.append((time.perf_counter() - t, time.process_time() - c))
 print(json.dumps(times), file=sys.stderr)
+"""
+COLD_RUNS = 3
+#: runs ``wearpost`` with the arguments argv[1:] hearing numba's compile events; its last stderr
+#: line: {function: [own compile time [s] (nested compiles not counted), signatures]}
+COMPILES = """import json, sys, time
+from numba.core import event
+from wearpost.cli import main
+own, open_ = {}, []
+class Heard(event.Listener):
+    def on_start(self, ev):
+        open_.append([time.perf_counter(), 0.0])
+    def on_end(self, ev):
+        start, inner = open_.pop()
+        t = time.perf_counter() - start
+        if open_:
+            open_[-1][1] += t
+        f = ev.data["dispatcher"].py_func
+        row = own.setdefault(f"{f.__module__}.{f.__qualname__}", [0.0, 0])
+        row[0], row[1] = row[0] + t - inner, row[1] + 1
+sys.argv = ["wearpost", *sys.argv[1:]]
+try:
+    with event.install_listener("numba:compile", Heard()):
+        main()
+finally:  # main exits
+    print(json.dumps(own), file=sys.stderr)
 """
 
 
@@ -202,21 +231,28 @@ def bench_run(path: Path, runs: int) -> None:
         for _ in range(runs):  # interleaved: the same load for both
             for label, env in envs.items():
                 warm[label].append(timed_process(command, env))
-        cold_times, said = [], []
-        for i in range(max(1, runs // 2)):
-            env = {**os.environ, "NUMBA_CACHE_DIR": str(Path(tmp) / f"numba{i}")}
-            t, err, _ = timed_process(command, env)
-            cold_times.append(t)
-            said.append(COMPILING in err)
-    cold = statistics.median(cold_times)
+        cold_runs = []
+        for i in range(COLD_RUNS):
+            env = {**envs["bytecode cached"], "NUMBA_CACHE_DIR": str(Path(tmp) / f"numba{i}")}
+            t, err, _ = timed_process([sys.executable, "-c", COMPILES, *command[3:]], env)
+            cold_runs.append((t, COMPILING in err, json.loads(err.splitlines()[-1])))
+    cold, _, compiled = sorted(cold_runs, key=lambda run: run[0])[COLD_RUNS // 2]
+    said = [s for _, s, _ in cold_runs]
     print(f"wearpost run {path.name} ({path.stat().st_size / 1e6:.1f} MB):")
     for label, times in warm.items():
         t = statistics.median(wall for wall, _, _ in times)
         cpu = statistics.median(c for _, _, c in times)
         print(f"  warm, {label:18s}{t:6.2f} s  {t / WARM_TARGET:5.2f}x the 0.5 s target; "
               f"CPU {cpu:.2f} s")  # fmt: skip
-    print(f"  cold (empty numba cache){cold:6.2f} s  {cold / COLD_TARGET:5.2f}x the 3 s target; "
-          f"said it compiles: {sum(said)}/{len(said)} runs")  # fmt: skip
+    print(f"  cold (empty numba cache){cold:6.2f} s  {cold / COLD_TARGET:5.2f}x the 3 s target;"
+          f" says it compiles: {sum(said)}/{len(said)}; compiled in the median run:")  # fmt: skip
+    ours = sorted((t, n, f) for f, (t, n) in compiled.items() if f.startswith("wearpost."))
+    for t, n, f in reversed(ours):
+        print(f"    {t:6.2f} s  {n} signature{'s' * (n > 1)}  {f.removeprefix('wearpost.')}")
+    rest = [(t, n) for f, (t, n) in compiled.items() if not f.startswith("wearpost.")]
+    total = sum(t for t, _ in compiled.values())
+    print(f"    {sum(t for t, _ in rest):6.2f} s  {sum(n for _, n in rest)} signatures of numba's "
+          f"own overloads; all {total:.2f} s")  # fmt: skip
 
 
 def warm_run_profile(path: Path) -> None:

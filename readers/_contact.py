@@ -277,12 +277,21 @@ def _place(
     ``s3`` (empty: 0), CSHEAR ``t``) into its (n,) ``pressure``, (n, 3) ``slip`` (first
     ``previous``, the frame before's) and (n,) ``shear`` (empty: none) on the sorted
     ``surface_ids``; ``seen`` marks the surface nodes with a row."""
-    slip[:] = previous
+    for i in range(slip.shape[0]):  # not ``slip[:] = previous``: its shape check's message
+        for c in range(3):  # costs 4 s of numba's compile (string formatting)
+            slip[i, c] = previous[i, c]
     last = len(surface_ids) - 1
     if last < 0:
         return
     for r in range(ids.size):
-        at = min(np.searchsorted(surface_ids, ids[r]), last)
+        lo, hi = 0, last + 1  # np.searchsorted(surface_ids, ids[r]), whose compile costs 0.4 s
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if surface_ids[mid] < ids[r]:
+                lo = mid + 1
+            else:
+                hi = mid
+        at = min(lo, last)
         if surface_ids[at] != ids[r]:
             continue
         seen[at] = True

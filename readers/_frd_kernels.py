@@ -142,7 +142,8 @@ def parse_rows(
     n = rows.shape[0]
     ids = np.zeros(n, np.int64)
     vals = np.zeros((n, nval), np.float64)
-    odd = np.zeros(n, np.bool_)
+    odd = np.empty(n, np.int64)  # not np.flatnonzero of a mask: its compile costs 0.3 s
+    n_odd = 0
     for r in range(n):
         row = rows[r]
         node = _id10(row) if width == 10 else _field(row, 3, 3 + width)
@@ -151,9 +152,10 @@ def parse_rows(
         ):
             ids[r] = node
         else:
-            odd[r] = True
+            odd[n_odd] = r
+            n_odd += 1
             vals[r, :] = 0.0
-    return ids, vals, np.flatnonzero(odd)
+    return ids, vals, odd[:n_odd]
 
 
 @nb.njit(cache=True, nogil=True)
@@ -291,7 +293,7 @@ def contact_frame(
     prior = before.size == n  # ``before`` may be of this node list
     if words.shape[0] == n:  # one pass over the words: the node list and the nonzero rows
         rows = np.empty(n, np.int64)  # the rows to decode: those with a nonzero word or before
-        m = 0
+        m = np.int64(0)  # not a literal 0: _frame compiles once, for int64
         for r in range(n):
             if same and words[r, 0] != before_ids[r]:
                 same = False
@@ -336,7 +338,7 @@ def ascii_frame(
     rows = np.empty(n, np.int64)  # the rows to decode: those not all zero text, or before
     same = before_ids.size == n
     prior = before.size == n
-    m = 0
+    m = np.int64(0)  # as in contact_frame
     ok = True
     for r in range(n):
         row = text[r]
@@ -351,9 +353,9 @@ def ascii_frame(
         if not zero or (prior and before[r]):
             rows[m] = r
             m += 1
-    if not ok:
-        return ok, _frame(ids[:0], vals[:0], cols, rows[:0], 0, same, before[:0], compact)
-    return ok, _frame(ids, vals, cols, rows, m, same, before, compact)
+    if not ok:  # an empty frame; one call with no constant argument: _frame compiles once
+        n = m = np.int64(0)
+    return ok, _frame(ids[:n], vals[:n], cols, rows[:n], m, same, before[:n], compact)
 
 
 @nb.njit(cache=True, nogil=True)

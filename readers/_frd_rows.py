@@ -52,7 +52,9 @@ def _text_table(body: bytes | memoryview, row: int) -> np.ndarray:
     n, rest = divmod(len(body), row)
     if rest:
         raise ValueError(f"data rows are not all {row} bytes long")
-    return np.frombuffer(body, np.uint8).reshape(n, row)
+    table = np.frombuffer(body, np.uint8).reshape(n, row)
+    table.flags.writeable = False  # read-only whatever the buffer: one numba type, one compile
+    return table
 
 
 def _text_values(a: np.ndarray, width: int) -> tuple[np.ndarray, np.ndarray]:
@@ -150,7 +152,10 @@ def _known(ids: np.ndarray, among: np.ndarray | None = None) -> Callable[[np.nda
     if span.min(initial=1) >= 0 and top <= 4 * len(span):
         table = np.zeros(top + 1, bool)
         table[ids] = True
-        return lambda used: lookup(table, np.ascontiguousarray(used, np.int64))
+        # flat ids, so that lookup compiles once
+        return lambda used: lookup(table, np.ravel(np.asarray(used, np.int64))).reshape(
+            np.shape(used)
+        )
     known = np.sort(ids)
     if not known.size:
         return lambda used: np.zeros(np.shape(used), bool)

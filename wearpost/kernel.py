@@ -71,7 +71,7 @@ def _frames(normals, a, f):
         _frame(normals, a, i, f, i)
 
 
-@numba.njit(nogil=True, error_model="numpy")
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _axis_angles(c1, c2, m):
     """c1[:m] = the angle in [0, pi) of the axis of each (c1, c2) [rad]: Cephes' atan of
     |c2| / |c1| (reduced to |t| <= 0.66 about 0, pi/4 or pi/2, then t + t z P(z) / Q(z) with
@@ -123,7 +123,7 @@ def accumulate(
     acc[:] = 0.0
     for ii in range(hi - lo):
         _frame(normal, a, lo + ii, frame, ii)
-    m = 0
+    m = np.int64(0)  # not a literal 0: _axis_angles(c1, c2, m) compiles once, for int64
     for j in range(1, k):
         for i in range(lo, hi):
             ii = i - lo
