@@ -31,8 +31,8 @@ from .faces import boundary_faces_on, element_set_faces, element_type
 #: deepest *INCLUDE nesting accepted (deeper is taken for a file including itself)
 _MAX_INCLUDE = 20
 _FACE_LABEL = re.compile(r"S(\d+)")
-#: ids at or beyond +-this are refused: they do not fit int64
-_INT_EDGE = 2**63 - 1
+#: the ends of int64: an id at either is refused (numpy's text parser clamps to them)
+_INT64 = np.iinfo(np.int64)
 #: line breaks of ``str.splitlines`` other than ``\n``
 _BREAKS = "\r\x0b\x0c\x1c\x1d\x1e\x85\u2028\u2029"
 #: a line that begins (after blanks) with ``*``, a keyword or a comment, from the line break
@@ -262,8 +262,6 @@ def _bad_number(block: Block, source: Path, no: int, err: Exception) -> Wearpost
     )
 
 
-#: the ends of int64, which numpy's text parser clamps to instead of failing
-_INT64 = np.iinfo(np.int64)
 #: a sign that no digit or point follows
 _LONE_SIGN = re.compile(r"[-+](?![0-9.])")
 
@@ -303,7 +301,7 @@ def _node_rows(text: str) -> tuple[np.ndarray, np.ndarray] | None:
 def _int64(text: str) -> int:
     """``int(text)``, refused (OverflowError) outside int64."""
     value = int(text)
-    if not -_INT_EDGE < value < _INT_EDGE:
+    if not _INT64.min < value < _INT64.max:
         raise OverflowError(f"{text.strip()!r} is out of range")
     return value
 
